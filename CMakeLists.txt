@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.18)
+project(levsim VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 17)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LEVSIM_WERROR "Treat warnings as errors" OFF)
+set(LEVSIM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+    -Wno-sign-conversion -Wstrict-prototypes -Wmissing-prototypes -Wvla)
+if(LEVSIM_WERROR)
+  list(APPEND LEVSIM_WARNINGS -Werror)
+endif()
+
+# Built-in drive cycles: data/cycles/*.csv compiled into the library.
+include(cmake/cycles.cmake)
+
+add_library(levsim
+  src/error.c
+  src/table.c
+  src/vehicle.c
+  src/vehicle_file.c
+  src/cycle.c
+  src/model.c
+  src/run.c
+  ${LEVSIM_CYCLE_SOURCES})
+target_include_directories(levsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(levsim PRIVATE ${LEVSIM_WARNINGS})
+target_link_libraries(levsim PUBLIC m)
+
+add_executable(levsim-cli
+  cli/main.c
+  cli/cmd_run.c
+  cli/output.c
+  cli/common.c
+  cli/cmd_info.c)
+set_target_properties(levsim-cli PROPERTIES OUTPUT_NAME levsim)
+target_compile_options(levsim-cli PRIVATE ${LEVSIM_WARNINGS})
+target_link_libraries(levsim-cli PRIVATE levsim)
+
+add_executable(levsim-bench bench/bench.c)
+target_compile_options(levsim-bench PRIVATE ${LEVSIM_WARNINGS})
+target_link_libraries(levsim-bench PRIVATE levsim)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,101 @@
+/* levsim-bench: speed of the model, single thread.
+ *
+ * For the default vehicle on WMTC part 1 reduced and on the NEDC it reports
+ * the time per simulated step and the whole cycles simulated per second,
+ * for the whole-cycle call without a step buffer (the sweep case) and with
+ * one (the case that writes every step).  Each figure is the best of
+ * several repetitions of at least 0.2 s, so a busy machine inflates it
+ * less.  Usage: levsim-bench [seconds-per-figure] */
+#define _POSIX_C_SOURCE 199309L
+#include "levsim/levsim.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Best time per cycle run over `reps` batches of at least `min_s`. */
+static double time_cycle(const lev_model *m, const lev_cycle *c,
+                         lev_step *buf, double min_s, int reps, double *sink)
+{
+    double best = 1e30;
+    for (int r = 0; r < reps; r++) {
+        long runs = 0;
+        double t0 = now_s(), t;
+        do {
+            lev_summary s;
+            lev_run(m, c, NULL, buf, &s, NULL);
+            *sink += s.soc_final;
+            runs++;
+            t = now_s() - t0;
+        } while (t < min_s);
+        double per = t / (double)runs;
+        if (per < best)
+            best = per;
+    }
+    return best;
+}
+
+int main(int argc, char **argv)
+{
+    double min_s = argc > 1 ? atof(argv[1]) : 0.2;
+    if (!(min_s > 0.0))
+        min_s = 0.2;
+    const char *names[] = {"WMTC_PART1_REDUCED", "NEDC"};
+    lev_vehicle v;
+    lev_vehicle_default(&v);
+    lev_model *m = malloc(sizeof *m);
+    lev_error err;
+    if (!m || lev_model_init(m, &v, &err)) {
+        fprintf(stderr, "levsim-bench: cannot set up the model\n");
+        return 1;
+    }
+    double sink = 0.0;
+    printf("levsim %s benchmark, default vehicle '%s', single thread\n",
+           LEVSIM_VERSION, v.name);
+    printf("%-20s %7s %14s %14s %14s\n", "cycle", "steps", "ns/step",
+           "ns/step (buf)", "cycles/s");
+    for (int k = 0; k < 2; k++) {
+        lev_cycle c = {0};
+        if (lev_cycle_builtin(names[k], 1.0, &c, &err)) {
+            fprintf(stderr, "levsim-bench: %s\n", err.message);
+            return 1;
+        }
+        lev_step *buf = malloc(c.n * sizeof *buf);
+        if (!buf)
+            return 1;
+        double t_nobuf = time_cycle(m, &c, NULL, min_s, 5, &sink);
+        double t_buf = time_cycle(m, &c, buf, min_s, 5, &sink);
+        printf("%-20s %7zu %14.1f %14.1f %14.0f\n", names[k], c.n,
+               1e9 * t_nobuf / (double)c.n, 1e9 * t_buf / (double)c.n,
+               1.0 / t_nobuf);
+        free(buf);
+        lev_cycle_free(&c);
+    }
+    /* the real-time call alone: one step at a time on a constant target */
+    lev_state st;
+    lev_state_init(m, &st, 1.0);
+    lev_step out;
+    long n = 0;
+    double t0 = now_s(), t;
+    do {
+        for (int i = 0; i < 10000; i++) {
+            lev_step_advance(m, &st, 8.0 + 0.001 * (double)(i % 100), 0.0, 1.0, &out);
+            if (st.soc < 0.5)
+                lev_state_init(m, &st, 1.0);
+        }
+        n += 10000;
+        t = now_s() - t0;
+    } while (t < min_s);
+    printf("%-20s %7s %14.1f\n", "lev_step_advance", "-", 1e9 * t / (double)n);
+    if (sink == 12345.678)
+        puts("");
+    free(m);
+    return 0;
+}

@@ -1,0 +1,48 @@
+/* The levsim command: shared declarations of its subcommands and outputs. */
+#ifndef LEVSIM_CLI_H
+#define LEVSIM_CLI_H
+
+#include "levsim/levsim.h"
+
+#include <stdio.h>
+
+/* Exit codes of the command. */
+enum {
+    EXIT_OK_ = 0,
+    EXIT_USAGE = 1,    /* wrong options                              */
+    EXIT_INPUT = 2,    /* a file or value that cannot be used         */
+    EXIT_DEPLETED = 3, /* the battery ran out: results up to there   */
+    EXIT_OUTPUT = 4    /* an output file could not be written        */
+};
+
+int cmd_run(int argc, char **argv);
+int cmd_cycles(int argc, char **argv);
+int cmd_vehicle(int argc, char **argv);
+
+/* Resolves --vehicle (preset name or file) and applies --set overrides. */
+int cli_load_vehicle(const char *spec, char **sets, int nsets, lev_vehicle *v,
+                     lev_vehicle_derived *derived, lev_error *err);
+
+/* Resolves --cycle (built-in name or CSV file). */
+int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err);
+
+/* Output files are written to "<path>.tmp" and renamed on success, so a
+ * failure half-way never leaves a complete-looking file. */
+typedef struct cli_out {
+    FILE *f;
+    char path[1024];
+    char tmp[1040];
+} cli_out;
+
+int cli_out_open(cli_out *o, const char *path);
+int cli_out_close(cli_out *o); /* 0 ok; on error removes the temporary */
+
+int write_steps_csv(const char *path, const lev_step *steps, size_t n);
+int write_summary_json(const char *path, const lev_vehicle *v,
+                       const lev_cycle *c, const lev_summary *s,
+                       const lev_run_options *o, int status);
+void print_summary(FILE *f, const lev_vehicle *v, const lev_cycle *c,
+                   const lev_summary *s, const lev_run_options *o,
+                   const lev_vehicle_derived *derived);
+
+#endif

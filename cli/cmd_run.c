@@ -1,0 +1,165 @@
+/* levsim run: one vehicle on one cycle. */
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char RUN_HELP[] =
+    "usage: levsim run [options]\n"
+    "\n"
+    "Simulates a vehicle on a drive cycle with the direct kinematic model and\n"
+    "prints a summary: distance, energies at every stage, Wh/km, Ah, SOC,\n"
+    "peak powers, how well the trace was followed, the limits that acted and\n"
+    "the energy audit (battery internal energy = wheel energy + every loss).\n"
+    "\n"
+    "options:\n"
+    "  --vehicle NAME|FILE  preset name (quadricycle, quadricycle-initial) or a\n"
+    "                       vehicle file (docs/vehicle-file.md); default quadricycle\n"
+    "  --cycle NAME|FILE    built-in cycle (levsim cycles lists them) or a CSV file\n"
+    "                       with time_s and speed_kmh or speed_mps columns\n"
+    "                       (docs/cycles.md); default ECE15\n"
+    "  --soc0 X             initial state of charge, fraction (0, 1]; default 1\n"
+    "  --set KEY=VALUE      override one vehicle value, e.g. --set aux.power_W=130\n"
+    "                       or --set vehicle.rolling_coef=0.002 (repeatable; keys\n"
+    "                       as in the vehicle file)\n"
+    "  --dt S               simulation step in seconds; the cycle is resampled;\n"
+    "                       default 1\n"
+    "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
+    "  --band-s T           trace tolerance band in time, s; default 1\n"
+    "  --out FILE           write every step (all quantities of the chain) as CSV\n"
+    "  --json FILE          write the summary as JSON\n"
+    "  --quiet              do not print the summary\n"
+    "  --help               this text\n"
+    "\n"
+    "Exit status: 0 ok; 1 usage; 2 unusable input; 3 the battery reached its\n"
+    "SOC floor (summary and files cover the run up to there); 4 output error.\n";
+
+static int parse_double(const char *opt, const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(x)) {
+        fprintf(stderr, "levsim run: %s: '%s' is not a finite number\n", opt, s);
+        return -1;
+    }
+    *out = x;
+    return 0;
+}
+
+int cmd_run(int argc, char **argv)
+{
+    const char *vehicle = NULL, *cycle = NULL, *out = NULL, *json = NULL;
+    int quiet = 0, nsets = 0;
+    char **sets = calloc((size_t)argc + 1, sizeof *sets);
+    double dt = 1.0, band_kmh = 2.0, band_s = 1.0;
+    lev_run_options opts;
+    lev_run_options_default(&opts);
+    int rc = EXIT_OK_;
+    if (!sets) {
+        fputs("levsim run: out of memory\n", stderr);
+        return EXIT_INPUT;
+    }
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = 1;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(RUN_HELP, stdout);
+            free(sets);
+            return EXIT_OK_;
+        } else if (!strcmp(a, "--quiet")) {
+            quiet = 1;
+            takes = 0;
+        } else if (strcmp(a, "--vehicle") && strcmp(a, "--cycle") &&
+                   strcmp(a, "--out") && strcmp(a, "--json") &&
+                   strcmp(a, "--set") && strcmp(a, "--soc0") &&
+                   strcmp(a, "--dt") && strcmp(a, "--band-kmh") &&
+                   strcmp(a, "--band-s")) {
+            fprintf(stderr, "levsim run: unknown option '%s' (see levsim run --help)\n", a);
+            rc = EXIT_USAGE;
+        } else if (!val) {
+            fprintf(stderr, "levsim run: missing value for option %s\n", a);
+            rc = EXIT_USAGE;
+        } else if (!strcmp(a, "--vehicle")) {
+            vehicle = val;
+        } else if (!strcmp(a, "--cycle")) {
+            cycle = val;
+        } else if (!strcmp(a, "--out")) {
+            out = val;
+        } else if (!strcmp(a, "--json")) {
+            json = val;
+        } else if (!strcmp(a, "--set")) {
+            sets[nsets++] = (char *)val;
+        } else if (!strcmp(a, "--soc0")) {
+            if (parse_double(a, val, &opts.soc0)) rc = EXIT_USAGE;
+        } else if (!strcmp(a, "--dt")) {
+            if (parse_double(a, val, &dt)) rc = EXIT_USAGE;
+        } else if (!strcmp(a, "--band-kmh")) {
+            if (parse_double(a, val, &band_kmh)) rc = EXIT_USAGE;
+        } else if (!strcmp(a, "--band-s")) {
+            if (parse_double(a, val, &band_s)) rc = EXIT_USAGE;
+        }
+        if (rc)
+            break;
+        i += takes;
+    }
+    if (rc) {
+        free(sets);
+        return rc;
+    }
+    opts.band_speed_mps = band_kmh / 3.6;
+    opts.band_time_s = band_s;
+
+    lev_error err;
+    lev_error_clear(&err);
+    lev_vehicle veh;
+    lev_vehicle_derived derived;
+    lev_cycle cyc = {0};
+    lev_model *model = malloc(sizeof *model);
+    lev_step *steps = NULL;
+    lev_summary sum;
+    int st = model ? LEV_OK : LEV_E_NOMEM;
+    if (!st)
+        st = cli_load_vehicle(vehicle, sets, nsets, &veh, &derived, &err);
+    if (!st)
+        st = cli_load_cycle(cycle, dt, &cyc, &err);
+    if (!st)
+        st = lev_model_init(model, &veh, &err);
+    if (!st && !(steps = calloc(cyc.n, sizeof *steps)))
+        st = LEV_E_NOMEM;
+    if (st) {
+        fprintf(stderr, "levsim run: %s\n",
+                err.message[0] ? err.message : lev_status_name(st));
+        rc = EXIT_INPUT;
+        goto done;
+    }
+
+    st = lev_run(model, &cyc, &opts, steps, &sum, &err);
+    if (st && st != LEV_E_DEPLETED) {
+        fprintf(stderr, "levsim run: %s\n", err.message);
+        rc = EXIT_INPUT;
+        goto done;
+    }
+    if (!quiet)
+        print_summary(stdout, &veh, &cyc, &sum, &opts, &derived);
+    if (out && write_steps_csv(out, steps, sum.steps))
+        rc = EXIT_OUTPUT;
+    if (json && write_summary_json(json, &veh, &cyc, &sum, &opts, st))
+        rc = EXIT_OUTPUT;
+    if (st == LEV_E_DEPLETED) {
+        fprintf(stderr, "levsim run: %s\n", err.message);
+        if (!rc)
+            rc = EXIT_DEPLETED;
+    }
+
+done:
+    free(steps);
+    free(model);
+    lev_cycle_free(&cyc);
+    free(sets);
+    return rc;
+}

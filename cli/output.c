@@ -1,0 +1,273 @@
+/* Output of a run: the printed summary, the per-step CSV, the JSON summary.
+ * Files go through a temporary name and a rename. */
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+int cli_out_open(cli_out *o, const char *path)
+{
+    memset(o, 0, sizeof *o);
+    if (strlen(path) >= sizeof o->path) {
+        fprintf(stderr, "levsim: %s: path too long\n", path);
+        return -1;
+    }
+    snprintf(o->path, sizeof o->path, "%s", path);
+    snprintf(o->tmp, sizeof o->tmp, "%s.tmp", path);
+    o->f = fopen(o->tmp, "w");
+    if (!o->f) {
+        fprintf(stderr, "levsim: %s: cannot write: %s\n", path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+int cli_out_close(cli_out *o)
+{
+    int bad = ferror(o->f);
+    if (fclose(o->f) != 0)
+        bad = 1;
+    o->f = NULL;
+    if (!bad && rename(o->tmp, o->path) != 0) {
+        fprintf(stderr, "levsim: %s: cannot write: %s\n", o->path, strerror(errno));
+        remove(o->tmp);
+        return -1;
+    }
+    if (bad) {
+        fprintf(stderr, "levsim: %s: write failed\n", o->path);
+        remove(o->tmp);
+        return -1;
+    }
+    return 0;
+}
+
+/* Flag names, in bit order. */
+static const char *const FLAG_NAMES[] = {
+    "torque_limit", "friction", "derated", "battery_limit", "speed_limit",
+    "trace_miss", "regen_blocked", "map_outside", "stall", "depleted"};
+
+static void write_flags(FILE *f, unsigned flags)
+{
+    int any = 0;
+    for (unsigned b = 0; b < sizeof FLAG_NAMES / sizeof *FLAG_NAMES; b++) {
+        if (flags & (1u << b)) {
+            fprintf(f, "%s%s", any ? "|" : "", FLAG_NAMES[b]);
+            any = 1;
+        }
+    }
+}
+
+/* Never let a non-finite number into a file: the model guards against
+ * them, and this is the last line of defence (written as empty). */
+static void num(FILE *f, double x)
+{
+    if (isfinite(x))
+        fprintf(f, ",%.10g", x);
+    else
+        fputc(',', f);
+}
+
+int write_steps_csv(const char *path, const lev_step *steps, size_t n)
+{
+    cli_out o;
+    if (cli_out_open(&o, path))
+        return -1;
+    FILE *f = o.f;
+    fputs("time_s,speed_target_mps,speed_mps,speed_target_kmh,speed_kmh,"
+          "accel_mps2,grade_rad,f_roll_N,f_grade_N,f_aero_N,f_inertia_N,"
+          "f_total_N,p_wheel_W,omega_wheel_radps,omega_fd_radps,"
+          "omega_motor_radps,motor_speed_rpm,torque_wheel_Nm,torque_fd_Nm,"
+          "ratio_gearbox,eff_gearbox,torque_req_Nm,torque_peak_Nm,"
+          "torque_motor_Nm,torque_friction_Nm,f_friction_N,p_motor_mech_W,"
+          "eff_motor,p_motor_elec_W,p_aux_W,p_battery_W,p_battery_max_W,"
+          "ocv_V,r_ohm,current_A,voltage_V,soc,loss_driveline_W,"
+          "loss_motor_W,loss_inverter_W,loss_battery_W,loss_friction_W,"
+          "peak_timer_s,flags\n", f);
+    for (size_t i = 0; i < n; i++) {
+        const lev_step *s = &steps[i];
+        fprintf(f, "%.10g", s->time_s);
+        const double row[] = {
+            s->speed_target_mps, s->speed_mps, s->speed_target_mps * 3.6,
+            s->speed_mps * 3.6, s->accel_mps2, s->grade_rad, s->f_roll_N,
+            s->f_grade_N, s->f_aero_N, s->f_inertia_N, s->f_total_N,
+            s->p_wheel_W, s->omega_wheel_radps, s->omega_fd_radps,
+            s->omega_motor_radps, s->omega_motor_radps * 30.0 / 3.14159265358979,
+            s->torque_wheel_Nm, s->torque_fd_Nm, s->ratio_gearbox,
+            s->eff_gearbox, s->torque_req_Nm, s->torque_peak_Nm,
+            s->torque_motor_Nm, s->torque_friction_Nm, s->f_friction_N,
+            s->p_motor_mech_W, s->eff_motor, s->p_motor_elec_W, s->p_aux_W,
+            s->p_battery_W, s->p_battery_max_W, s->ocv_V, s->r_ohm,
+            s->current_A, s->voltage_V, s->soc, s->loss_driveline_W,
+            s->loss_motor_W, s->loss_inverter_W, s->loss_battery_W,
+            s->loss_friction_W, s->peak_timer_s};
+        for (size_t k = 0; k < sizeof row / sizeof *row; k++)
+            num(f, row[k]);
+        fputc(',', f);
+        write_flags(f, s->flags);
+        fputc('\n', f);
+    }
+    return cli_out_close(&o);
+}
+
+static void jnum(FILE *f, const char *key, double x, int last)
+{
+    if (isfinite(x))
+        fprintf(f, "  \"%s\": %.10g%s\n", key, x, last ? "" : ",");
+    else
+        fprintf(f, "  \"%s\": null%s\n", key, last ? "" : ",");
+}
+
+static void jstr(FILE *f, const char *key, const char *s)
+{
+    fprintf(f, "  \"%s\": \"", key);
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\')
+            fprintf(f, "\\%c", *s);
+        else if ((unsigned char)*s < 0x20)
+            fprintf(f, "\\u%04x", *s);
+        else
+            fputc(*s, f);
+    }
+    fputs("\",\n", f);
+}
+
+int write_summary_json(const char *path, const lev_vehicle *v,
+                       const lev_cycle *c, const lev_summary *s,
+                       const lev_run_options *o, int status)
+{
+    cli_out out;
+    if (cli_out_open(&out, path))
+        return -1;
+    FILE *f = out.f;
+    const double kWh = 3.6e6;
+    fputs("{\n", f);
+    jstr(f, "levsim_version", LEVSIM_VERSION);
+    jstr(f, "vehicle", v->name);
+    jstr(f, "cycle", c->name);
+    jstr(f, "status", status == LEV_E_DEPLETED ? "depleted" : "ok");
+    jnum(f, "dt_s", c->dt_s, 0);
+    jnum(f, "steps", (double)s->steps, 0);
+    jnum(f, "duration_s", s->duration_s, 0);
+    jnum(f, "distance_km", s->distance_m / 1000.0, 0);
+    jnum(f, "distance_target_km", s->distance_target_m / 1000.0, 0);
+    jnum(f, "wheel_energy_pos_kWh", s->e_wheel_pos_J / kWh, 0);
+    jnum(f, "wheel_energy_neg_kWh", s->e_wheel_neg_J / kWh, 0);
+    jnum(f, "motor_mech_energy_pos_kWh", s->e_motor_mech_pos_J / kWh, 0);
+    jnum(f, "motor_mech_energy_neg_kWh", s->e_motor_mech_neg_J / kWh, 0);
+    jnum(f, "motor_elec_energy_pos_kWh", s->e_motor_elec_pos_J / kWh, 0);
+    jnum(f, "motor_elec_energy_neg_kWh", s->e_motor_elec_neg_J / kWh, 0);
+    jnum(f, "battery_energy_kWh", s->e_battery_J / kWh, 0);
+    jnum(f, "battery_energy_out_kWh", s->e_battery_pos_J / kWh, 0);
+    jnum(f, "battery_energy_in_kWh", -s->e_battery_neg_J / kWh, 0);
+    jnum(f, "battery_internal_energy_kWh", s->e_battery_chem_J / kWh, 0);
+    jnum(f, "aux_energy_kWh", s->e_aux_J / kWh, 0);
+    jnum(f, "loss_driveline_kWh", s->loss_driveline_J / kWh, 0);
+    jnum(f, "loss_motor_kWh", s->loss_motor_J / kWh, 0);
+    jnum(f, "loss_inverter_kWh", s->loss_inverter_J / kWh, 0);
+    jnum(f, "loss_battery_kWh", s->loss_battery_J / kWh, 0);
+    jnum(f, "loss_friction_brake_kWh", s->loss_friction_J / kWh, 0);
+    jnum(f, "audit_residual_kWh", s->audit_residual_J / kWh, 0);
+    jnum(f, "audit_residual_pct", s->audit_residual_pct, 0);
+    jnum(f, "battery_Wh_per_km", s->battery_Wh_per_km, 0);
+    jnum(f, "charge_Ah", s->charge_Ah, 0);
+    jnum(f, "soc0", s->soc0, 0);
+    jnum(f, "final_soc", s->soc_final, 0);
+    jnum(f, "delta_soc", s->delta_soc, 0);
+    jnum(f, "peak_wheel_power_W", s->p_wheel_peak_W, 0);
+    jnum(f, "peak_motor_mech_power_W", s->p_motor_mech_peak_W, 0);
+    jnum(f, "peak_battery_power_W", s->p_battery_peak_W, 0);
+    jnum(f, "min_battery_power_W", s->p_battery_min_W, 0);
+    jnum(f, "peak_current_A", s->current_peak_A, 0);
+    jnum(f, "peak_motor_speed_rpm", s->omega_motor_peak_radps * 30.0 / 3.14159265358979, 0);
+    jnum(f, "mean_gearbox_ratio_moving", s->ratio_mean, 0);
+    jnum(f, "motor_efficiency_motoring", s->eff_motor_mean, 0);
+    jnum(f, "trace_band_kmh", o->band_speed_mps * 3.6, 0);
+    jnum(f, "trace_band_s", o->band_time_s, 0);
+    jnum(f, "speed_deficit_max_kmh", s->speed_deficit_max_mps * 3.6, 0);
+    jnum(f, "speed_deficit_mean_kmh", s->speed_deficit_mean_mps * 3.6, 0);
+    jnum(f, "time_outside_band_s", s->time_outside_band_s, 0);
+    jnum(f, "distance_deficit_km", s->distance_deficit_m / 1000.0, 0);
+    jnum(f, "steps_torque_limited", (double)s->n_torque_limit, 0);
+    jnum(f, "steps_friction_brake", (double)s->n_friction, 0);
+    jnum(f, "steps_derated", (double)s->n_derated, 0);
+    jnum(f, "derate_time_s", s->derate_time_s, 0);
+    jnum(f, "steps_battery_limited", (double)s->n_batt_limit, 0);
+    jnum(f, "steps_speed_governed", (double)s->n_speed_limit, 0);
+    jnum(f, "steps_trace_missed", (double)s->n_trace_miss, 0);
+    jnum(f, "steps_regen_blocked", (double)s->n_regen_blocked, 0);
+    jnum(f, "steps_map_outside", (double)s->n_map_outside, 0);
+    jnum(f, "steps_stalled", (double)s->n_stall, 0);
+    jnum(f, "depleted", s->depleted, 0);
+    jnum(f, "depleted_time_s", s->depleted ? s->depleted_time_s : NAN, 1);
+    fputs("}\n", f);
+    return cli_out_close(&out);
+}
+
+void print_summary(FILE *f, const lev_vehicle *v, const lev_cycle *c,
+                   const lev_summary *s, const lev_run_options *o,
+                   const lev_vehicle_derived *derived)
+{
+    const double Wh = 3600.0, km = s->distance_m / 1000.0;
+    fprintf(f, "levsim %s: vehicle '%s' on cycle '%s' (step %g s)\n",
+            LEVSIM_VERSION, v->name, c->name, c->dt_s);
+    if (derived && derived->notes[0])
+        fprintf(f, "derived values:\n%s", derived->notes);
+    fprintf(f, "\n  distance            %10.4f km   (cycle %.4f km)\n", km,
+            s->distance_target_m / 1000.0);
+    fprintf(f, "  duration            %10.0f s\n", s->duration_s);
+    fprintf(f, "\nenergy [Wh]              positive   negative\n");
+    fprintf(f, "  wheels (road load) %10.2f %10.2f\n", s->e_wheel_pos_J / Wh,
+            s->e_wheel_neg_J / Wh);
+    fprintf(f, "  motor, mechanical  %10.2f %10.2f\n", s->e_motor_mech_pos_J / Wh,
+            s->e_motor_mech_neg_J / Wh);
+    fprintf(f, "  motor, electrical  %10.2f %10.2f\n", s->e_motor_elec_pos_J / Wh,
+            s->e_motor_elec_neg_J / Wh);
+    fprintf(f, "  battery terminals  %10.2f %10.2f   net %.2f\n",
+            s->e_battery_pos_J / Wh, s->e_battery_neg_J / Wh, s->e_battery_J / Wh);
+    fprintf(f, "\nconsumption\n");
+    fprintf(f, "  battery            %10.2f Wh/km\n", s->battery_Wh_per_km);
+    fprintf(f, "  charge             %10.4f Ah\n", s->charge_Ah);
+    fprintf(f, "  SOC                %10.5f -> %.5f   (delta %.3f %%)\n", s->soc0,
+            s->soc_final, 100.0 * s->delta_soc);
+    fprintf(f, "\npeaks\n");
+    fprintf(f, "  wheel power        %10.0f W\n", s->p_wheel_peak_W);
+    fprintf(f, "  motor mech. power  %10.0f W\n", s->p_motor_mech_peak_W);
+    fprintf(f, "  battery power      %10.0f W   (min %.0f W)\n", s->p_battery_peak_W,
+            s->p_battery_min_W);
+    fprintf(f, "  battery current    %10.1f A\n", s->current_peak_A);
+    fprintf(f, "  motor speed        %10.0f rpm\n",
+            s->omega_motor_peak_radps * 30.0 / 3.14159265358979);
+    fprintf(f, "  mean CVT ratio     %10.3f     (while moving)\n", s->ratio_mean);
+    fprintf(f, "  motor efficiency   %10.3f     (motoring, energy-weighted)\n",
+            s->eff_motor_mean);
+    fprintf(f, "\ntrace (band +-%.1f km/h, +-%.1f s)\n", o->band_speed_mps * 3.6,
+            o->band_time_s);
+    fprintf(f, "  speed deficit      %10.2f km/h max, %.2f km/h mean over %zu "
+               "steps below the trace\n",
+            s->speed_deficit_max_mps * 3.6, s->speed_deficit_mean_mps * 3.6,
+            s->n_trace_miss);
+    fprintf(f, "  outside the band   %10.0f s\n", s->time_outside_band_s);
+    fprintf(f, "  distance deficit   %10.4f km\n", s->distance_deficit_m / 1000.0);
+    fprintf(f, "\nlimits applied [steps]\n");
+    fprintf(f, "  motor torque %zu, governed speed %zu, battery power %zu, "
+               "derated %zu (%.0f s),\n  friction brake %zu, regeneration "
+               "blocked at full SOC %zu, map read outside its axes %zu, stall %zu\n",
+            s->n_torque_limit, s->n_speed_limit, s->n_batt_limit, s->n_derated,
+            s->derate_time_s, s->n_friction, s->n_regen_blocked, s->n_map_outside,
+            s->n_stall);
+    fprintf(f, "\nenergy audit [Wh]: battery internal energy = wheels + losses\n");
+    fprintf(f, "  battery internal   %10.3f\n", s->e_battery_chem_J / Wh);
+    fprintf(f, "  wheels (net)       %10.3f\n", (s->e_wheel_pos_J + s->e_wheel_neg_J) / Wh);
+    fprintf(f, "  driveline loss     %10.3f\n", s->loss_driveline_J / Wh);
+    fprintf(f, "  motor loss         %10.3f\n", s->loss_motor_J / Wh);
+    fprintf(f, "  inverter loss      %10.3f\n", s->loss_inverter_J / Wh);
+    fprintf(f, "  auxiliaries        %10.3f\n", s->e_aux_J / Wh);
+    fprintf(f, "  battery resistance %10.3f\n", s->loss_battery_J / Wh);
+    fprintf(f, "  friction brakes    %10.3f\n", s->loss_friction_J / Wh);
+    fprintf(f, "  residual           %10.3g   (%.2g %% of the battery throughput)\n",
+            s->audit_residual_J / Wh, s->audit_residual_pct);
+    if (s->depleted)
+        fprintf(f, "\nbattery depleted at t = %.0f s\n", s->depleted_time_s);
+}

@@ -1,0 +1,451 @@
+/*
+ * levsim: energy, state of charge and range of light electric vehicles from
+ * a speed-vs-time profile (direct kinematic, backward-facing model with a
+ * forward "real speed" correction).
+ *
+ * Conventions of the whole API
+ *  - SI units inside; the unit is part of every name (mass_kg, speed_mps).
+ *  - Functions return a lev_status; 0 (LEV_OK) is success.  When a
+ *    lev_error pointer is given, a failure fills it with a message that
+ *    names the file, line and field concerned.
+ *  - The library keeps no global state, never prints and never exits.
+ *  - Parameter structs (lev_vehicle) are plain values: copy them freely.
+ *    Whatever the library allocates (cycles, step buffers) the caller owns
+ *    and releases with the matching _free function.
+ *  - lev_step_advance() allocates nothing and does no I/O: it can run beside
+ *    a vehicle in real time.
+ */
+#ifndef LEVSIM_LEVSIM_H
+#define LEVSIM_LEVSIM_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LEVSIM_VERSION "0.1.0"
+
+/* ------------------------------------------------------------------ */
+/* Status codes and error report                                        */
+/* ------------------------------------------------------------------ */
+
+typedef enum lev_status {
+    LEV_OK = 0,
+    LEV_E_INVALID = 1,   /* a parameter or input value is not acceptable     */
+    LEV_E_PARSE = 2,     /* a file or text could not be read as its format   */
+    LEV_E_IO = 3,        /* a file could not be opened, read or written      */
+    LEV_E_NOMEM = 4,     /* an allocation failed                             */
+    LEV_E_UNKNOWN = 5,   /* a name (key, preset, cycle) that does not exist  */
+    LEV_E_DEPLETED = 6,  /* the battery reached its SOC floor during a run   */
+    LEV_E_RANGE = 7      /* a value outside what a table or limit allows     */
+} lev_status;
+
+typedef struct lev_error {
+    char file[256];    /* file or source name, "" when none               */
+    int line;          /* 1-based line, 0 when none                       */
+    char field[96];    /* field, key or column, "" when none              */
+    char message[1024]; /* full human-readable text, "file:line: field: …" */
+} lev_error;
+
+/* Short fixed text for a status code ("invalid value", ...). */
+const char *lev_status_name(int status);
+
+/* Clears an error report. */
+void lev_error_clear(lev_error *err);
+
+/* ------------------------------------------------------------------ */
+/* Lookup tables                                                        */
+/* ------------------------------------------------------------------ */
+
+#define LEV_TABLE1_MAX 128
+#define LEV_TABLE2_MAX 64
+
+/* y(x), x strictly increasing. Linear between nodes, held at the end values
+ * outside the axis. */
+typedef struct lev_table1 {
+    int n;
+    double x[LEV_TABLE1_MAX];
+    double y[LEV_TABLE1_MAX];
+} lev_table1;
+
+/* z(x, y), both axes strictly increasing; z[i*ny + j] is z(x[i], y[j]).
+ * Bilinear between nodes, held at the edge values outside the axes. */
+typedef struct lev_table2 {
+    int nx, ny;
+    double x[LEV_TABLE2_MAX];
+    double y[LEV_TABLE2_MAX];
+    double z[LEV_TABLE2_MAX * LEV_TABLE2_MAX];
+} lev_table2;
+
+/* Checks sizes, finiteness and strictly increasing axes. `name` is used in
+ * the error message (the field). */
+int lev_table1_check(const lev_table1 *t, const char *name, lev_error *err);
+int lev_table2_check(const lev_table2 *t, const char *name, lev_error *err);
+
+/* Evaluation (for callers and tests; the model uses a faster prepared form).
+ * *outside, when not NULL, is set to 1 when the point lies outside an axis
+ * and the edge value was used. */
+double lev_table1_eval(const lev_table1 *t, double x, int *outside);
+double lev_table2_eval(const lev_table2 *t, double x, double y, int *outside);
+
+/* ------------------------------------------------------------------ */
+/* Vehicle parameters                                                   */
+/* ------------------------------------------------------------------ */
+
+typedef enum lev_gearbox_kind {
+    LEV_GEARBOX_CVT = 0,   /* ratio from the 2-D map, snapped to admissible */
+    LEV_GEARBOX_FIXED = 1  /* one ratio, cvt.ratio_min                      */
+} lev_gearbox_kind;
+
+typedef enum lev_derate_kind {
+    LEV_DERATE_TIMER = 0,   /* thesis: after peak_time_s at peak, rated power */
+    LEV_DERATE_NONE = 1
+} lev_derate_kind;
+
+typedef struct lev_vehicle {
+    char name[64];
+
+    /* body and road load */
+    double mass_kg;                 /* test mass m (kerb + driver)          */
+    double apparent_mass_coef;      /* C_at: M_at = m * C_at                 */
+    double wheel_inertia_kgm2;      /* all wheels; > 0 replaces C_at         */
+    double motor_inertia_kgm2;      /* rotor; used with wheel_inertia_kgm2   */
+    double driving_axle_share;      /* weight share of the driving axle      */
+    double rolling_coef;            /* K_r                                   */
+    double rolling_radius_m;        /* r_d                                   */
+    double frontal_area_m2;         /* A_f                                   */
+    double drag_coef;               /* C_x                                   */
+    double max_speed_mps;           /* governed top speed; <= 0: none        */
+
+    /* environment */
+    double air_density_kgpm3;       /* rho                                   */
+    double gravity_mps2;            /* g                                     */
+    double grade_rad;               /* constant road slope alpha (used when
+                                       the cycle has no grade of its own)    */
+
+    /* final drive and gearbox */
+    double final_drive_ratio;       /* tau_fd                                */
+    double final_drive_eff;         /* eta_fd                                */
+    int gearbox;                    /* lev_gearbox_kind                      */
+    double ratio_min;               /* tau_g min (the fixed ratio if FIXED)  */
+    double ratio_max;               /* tau_g max                             */
+    int ratio_count;                /* admissible ratios, equally spaced     */
+    lev_table2 cvt_map;             /* tau_g(omega_fd [rad/s], P_r [W])      */
+    lev_table1 gearbox_eff;         /* eta_g(tau_g)                          */
+
+    /* motor */
+    double motor_peak_power_W;      /* P_peak                                */
+    double motor_rated_power_W;     /* P_rated (continuous)                  */
+    double motor_peak_torque_Nm;    /* T_peak at low speed                   */
+    double motor_max_speed_radps;   /* above it the motor gives no torque    */
+    lev_table1 motor_peak_torque;   /* T_peak(omega_m [rad/s]) [N m]         */
+    lev_table2 motor_eff;           /* eta_m(T_m [N m] signed, omega_m)      */
+    int derate;                     /* lev_derate_kind                       */
+    double derate_after_s;          /* time at peak before the derate        */
+    double derate_recovery;         /* timer decrease per second off peak    */
+
+    /* inverter and auxiliaries */
+    double inverter_eff;            /* eta_inv                               */
+    double aux_power_W;             /* auxiliaries, drawn through inverter   */
+
+    /* battery (pack) */
+    double capacity_Ah;             /* C_batt                                */
+    lev_table1 battery_ocv;         /* OCV(SOC) [V], SOC as fraction 0..1    */
+    lev_table1 battery_r;           /* R(SOC) [ohm]                          */
+    double soc_min;                 /* floor: a run stops when reached       */
+    double soc_max;                 /* no regeneration at or above           */
+} lev_vehicle;
+
+/* Fills *v with the default vehicle: the thesis quadricycle with the
+ * calibrated values of its section 4.3 (K_r 0.006, aux 200 W). */
+void lev_vehicle_default(lev_vehicle *v);
+
+/* Known preset names: "quadricycle", "quadricycle-initial" (table 3.2 first
+ * estimates: K_r 0.002, aux 130 W). Returns LEV_E_UNKNOWN for others. */
+int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err);
+
+/* NULL-terminated list of preset names. */
+const char *const *lev_vehicle_preset_names(void);
+
+/* Checks every value for physical sense (positive masses, efficiencies in
+ * (0, 1], increasing axes, ...). `file` names the source for messages. */
+int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err);
+
+/* ------------------------------------------------------------------ */
+/* Vehicle file (a strict TOML subset) and key=value overrides          */
+/* ------------------------------------------------------------------ */
+
+/* Which values were derived from other inputs rather than given. */
+typedef struct lev_vehicle_derived {
+    int mass_kg;           /* from bodywork + powertrain + units + driver  */
+    int frontal_area_m2;   /* from width, height, clearance, tyre width    */
+    int rolling_radius_m;  /* from a tyre code                             */
+    int battery_tables;    /* OCV/R tables scaled from the unit data        */
+    char notes[1024];      /* one line per derived value, human-readable   */
+} lev_vehicle_derived;
+
+/* Parses a vehicle description.  The text starts from `base` (usually a
+ * preset, or the default vehicle) and every key it sets replaces the base
+ * value.  `file` names the source in messages; `dir` is the folder relative
+ * to which map files are opened (NULL: current folder).  Unknown keys,
+ * duplicate keys, missing values, wrong types and non-physical values are
+ * rejected with file, line and key. */
+int lev_vehicle_parse(const char *text, const char *file, const char *dir,
+                      const lev_vehicle *base, lev_vehicle *out,
+                      lev_vehicle_derived *derived, lev_error *err);
+
+/* Reads and parses a vehicle file (see lev_vehicle_parse). */
+int lev_vehicle_load(const char *path, const lev_vehicle *base,
+                     lev_vehicle *out, lev_vehicle_derived *derived,
+                     lev_error *err);
+
+/* Applies one "section.key=value" override (the same keys as the file). */
+int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err);
+
+/* Writes the vehicle as a vehicle file into buf (at most size bytes,
+ * always NUL-terminated). Returns the length it needed (like snprintf). */
+size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size);
+
+/* ------------------------------------------------------------------ */
+/* Drive cycles                                                         */
+/* ------------------------------------------------------------------ */
+
+typedef struct lev_cycle {
+    char name[64];
+    double dt_s;          /* simulation step of the samples               */
+    size_t n;             /* number of samples, t_i = i * dt_s            */
+    double *speed_mps;    /* n values                                     */
+    double *grade_rad;    /* n values, or NULL: use the vehicle's grade    */
+} lev_cycle;
+
+/* Built-in cycle names (NULL-terminated) and their one-line descriptions. */
+const char *const *lev_cycle_builtin_names(void);
+const char *lev_cycle_builtin_describe(const char *name);
+
+/* Loads a built-in cycle (name as listed, case-insensitive), resampled to
+ * dt_s. The caller frees with lev_cycle_free. */
+int lev_cycle_builtin(const char *name, double dt_s, lev_cycle *out,
+                      lev_error *err);
+
+/* Parses a CSV cycle: a header row naming a time column (time_s) and a speed
+ * column (speed_kmh or speed_mps), optionally grade_pct, grade_rad or
+ * elevation_m.  Any regular or irregular time step is resampled linearly to
+ * dt_s.  Rejects NaN, negative speed, non-increasing time, ... with the row. */
+int lev_cycle_parse_csv(const char *text, const char *file, double dt_s,
+                        lev_cycle *out, lev_error *err);
+
+/* Reads and parses a CSV cycle file. */
+int lev_cycle_load(const char *path, double dt_s, lev_cycle *out,
+                   lev_error *err);
+
+/* Allocates an empty cycle of n samples (speeds zero, grade NULL). */
+int lev_cycle_alloc(lev_cycle *c, size_t n, double dt_s, lev_error *err);
+
+/* Releases the arrays and zeroes the struct; safe on a zeroed struct. */
+void lev_cycle_free(lev_cycle *c);
+
+/* Distance of the trace itself [m]: sum of v_i * dt over the intervals
+ * i = 1 .. n-1 (each ends at sample i), as lev_run integrates. */
+double lev_cycle_distance_m(const lev_cycle *c);
+
+/* ------------------------------------------------------------------ */
+/* The model                                                            */
+/* ------------------------------------------------------------------ */
+
+/* An axis prepared for lookup without search or division: equally spaced
+ * axes are indexed by one multiplication; others through LEV_AXIS_BUCKETS
+ * equal buckets that each name the first interval they overlap. */
+#define LEV_AXIS_BUCKETS 128
+typedef struct lev_axis {
+    double x0, inv_dx;                  /* first node, 1 / spacing         */
+    double inv_bucket;                  /* buckets per unit of x           */
+    int n;                              /* nodes                           */
+    int uniform;
+    double inv_w[LEV_TABLE1_MAX];       /* 1 / width of each interval      */
+    unsigned char bucket[LEV_AXIS_BUCKETS];
+} lev_axis;
+
+/* Per admissible gearbox ratio, what the driveline needs. */
+#define LEV_GEARS_MAX 256
+typedef struct lev_gear {
+    double ratio;        /* tau_g                                          */
+    double eta_g;        /* eta_g(tau_g)                                   */
+    double eta_dl;       /* eta_fd * eta_g                                 */
+    double inv_eta_dl;
+    double w_per_v;      /* motor rad/s per m/s: tau_fd tau_g / r_d        */
+    double t_trac;       /* motor N m per wheel N, traction: r/(tau eta)   */
+    double t_brake;      /* motor N m per wheel N, braking: r eta / tau    */
+    double f_per_t;      /* wheel N per motor N m, braking: tau/(eta r)    */
+} lev_gear;
+
+/* Prepared model: the vehicle plus derived constants.  Plain value, no
+ * pointers into other objects: copy it, share it read-only across threads. */
+typedef struct lev_model {
+    lev_vehicle veh;
+    double mass_at_kg;        /* apparent translating mass with C_at       */
+    double ratio_step;        /* spacing of admissible ratios              */
+    double inv_ratio_step;
+    double cos_grade, sin_grade; /* of the vehicle's constant grade        */
+    double aero_coef;         /* 1/2 rho A_f C_x [N s2/m2]                 */
+    double inv_r_d, fd_trac, fd_brake, inv_eta_inv, p_aux_dc_W;
+    double inv_t_peak, inv_v_max, derate_factor;
+    double inv_capacity_As;   /* 1 / (3600 C)                              */
+    int ocv_r_same_axis;      /* OCV and R tables share their SOC nodes    */
+    int ngears;
+    lev_gear gear[LEV_GEARS_MAX];
+    int has_inertia;          /* wheel/motor inertias replace C_at         */
+    /* prepared axes: cvt (speed, power), motor_eff (torque, speed),
+     * peak torque, gearbox efficiency, battery OCV and R */
+    lev_axis ax_cvt_w, ax_cvt_p, ax_eff_t, ax_eff_w, ax_peak, ax_geff,
+        ax_ocv, ax_r;
+} lev_model;
+
+int lev_model_init(lev_model *m, const lev_vehicle *v, lev_error *err);
+
+/* Per-step state: fixed size, owned by the caller. */
+typedef struct lev_state {
+    double soc;            /* state of charge, fraction                    */
+    double speed_mps;      /* achieved speed at the end of the last step   */
+    double peak_timer_s;   /* time-at-peak budget used (derate logic)      */
+    int derated;           /* 1 while the motor is held to rated power     */
+    int started;           /* 0 before the first step (acceleration 0)     */
+    double ratio_prev;     /* last gearbox ratio (inertia term)            */
+} lev_state;
+
+void lev_state_init(const lev_model *m, lev_state *s, double soc0);
+
+/* Flags of a step (bit mask). */
+enum {
+    LEV_F_TORQUE_LIMIT = 1 << 0,  /* traction demand above the motor limit  */
+    LEV_F_FRICTION = 1 << 1,      /* friction brake on the driving axle     */
+    LEV_F_DERATED = 1 << 2,       /* motor held to rated power              */
+    LEV_F_BATT_LIMIT = 1 << 3,    /* demand above OCV^2/4R, power limited   */
+    LEV_F_SPEED_LIMIT = 1 << 4,   /* governed top speed reached             */
+    LEV_F_TRACE_MISS = 1 << 5,    /* achieved speed below the demanded one  */
+    LEV_F_REGEN_BLOCKED = 1 << 6, /* SOC at soc_max: braking by friction    */
+    LEV_F_MAP_OUTSIDE = 1 << 7,   /* a map was read outside its axes        */
+    LEV_F_STALL = 1 << 8,         /* cannot hold even zero speed uphill     */
+    LEV_F_DEPLETED = 1 << 9       /* SOC reached soc_min                    */
+};
+
+/* Every quantity of the chain for one step. Power signs: > 0 traction. */
+typedef struct lev_step {
+    double time_s;
+    double speed_target_mps;  /* cycle speed                              */
+    double speed_mps;         /* achieved ("real") speed                   */
+    double accel_mps2;        /* achieved acceleration                     */
+    double grade_rad;
+    /* road load at the wheels */
+    double f_roll_N, f_grade_N, f_aero_N, f_inertia_N, f_total_N;
+    double p_wheel_W;         /* F_total * v: resistant power              */
+    /* driveline */
+    double omega_wheel_radps, omega_fd_radps, omega_motor_radps;
+    double torque_wheel_Nm;   /* total at the wheels                       */
+    double torque_fd_Nm;      /* motor side of the final drive (driving ax)*/
+    double ratio_gearbox;     /* tau_g                                     */
+    double eff_gearbox;       /* eta_g                                     */
+    /* motor */
+    double torque_req_Nm;     /* required at the motor                     */
+    double torque_peak_Nm;    /* available (sign of the request)           */
+    double torque_motor_Nm;   /* delivered                                 */
+    double torque_friction_Nm;/* Delta T, driving axle at motor level      */
+    double f_friction_N;      /* friction brake force, both axles          */
+    double p_motor_mech_W;
+    double eff_motor;
+    double p_motor_elec_W;
+    /* electrics */
+    double p_aux_W;
+    double p_battery_W;       /* at the terminals                          */
+    double p_battery_max_W;   /* OCV^2 / 4R                                */
+    double ocv_V, r_ohm, current_A, voltage_V;
+    double soc;               /* after the step                            */
+    /* losses of the step [W], all >= 0 */
+    double loss_driveline_W, loss_motor_W, loss_inverter_W, loss_battery_W,
+        loss_friction_W;
+    double peak_timer_s;
+    unsigned flags;
+} lev_step;
+
+/* Advances one step of dt_s towards the cycle speed v_target_mps on a road
+ * of slope grade_rad.  The first call after lev_state_init sets the initial
+ * operating point: acceleration 0 and no time passing (SOC and the derate
+ * timer unchanged); every later call covers the dt_s that ends at it.  The step computes the demand at the cycle speed; if
+ * the motor, the battery or the governor cannot meet it, it finds the
+ * highest speed the available wheel force reaches over dt_s and computes
+ * every quantity at that speed.  Allocates nothing.  Returns LEV_OK, or
+ * LEV_E_DEPLETED once the SOC is at its floor (the step is still filled),
+ * or LEV_E_INVALID for a non-finite input. */
+int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
+                     double grade_rad, double dt_s, lev_step *out);
+
+/* ------------------------------------------------------------------ */
+/* Whole-cycle run                                                      */
+/* ------------------------------------------------------------------ */
+
+typedef struct lev_run_options {
+    double soc0;                  /* initial SOC (default 1)               */
+    double band_speed_mps;        /* trace band half-width (2 km/h)        */
+    double band_time_s;           /* trace band time tolerance (1 s)       */
+    int stop_on_depletion;        /* 1: stop at soc_min (default)          */
+} lev_run_options;
+
+void lev_run_options_default(lev_run_options *o);
+
+typedef struct lev_summary {
+    size_t steps;                 /* steps simulated                      */
+    double duration_s;
+    double distance_m;            /* driven (achieved speed)               */
+    double distance_target_m;     /* the cycle's own                       */
+    /* energies [J] */
+    double e_wheel_pos_J, e_wheel_neg_J;       /* resistant power integral */
+    double e_motor_mech_pos_J, e_motor_mech_neg_J;
+    double e_motor_elec_pos_J, e_motor_elec_neg_J;
+    double e_battery_J;           /* terminals, net                       */
+    double e_battery_pos_J, e_battery_neg_J;
+    double e_battery_chem_J;      /* OCV * I integral (internal)           */
+    double e_aux_J;
+    double loss_driveline_J, loss_motor_J, loss_inverter_J, loss_battery_J,
+        loss_friction_J;
+    double audit_residual_J;      /* chem - (wheel + losses + aux)         */
+    double audit_residual_pct;    /* of the sum of absolute flows          */
+    /* charge and SOC */
+    double charge_Ah;             /* net, > 0 discharge                    */
+    double soc0, soc_final, delta_soc;
+    double battery_Wh_per_km;
+    /* peaks */
+    double p_wheel_peak_W, p_motor_mech_peak_W, p_battery_peak_W,
+        p_battery_min_W, current_peak_A, omega_motor_peak_radps;
+    double ratio_mean;            /* time mean of tau_g while moving        */
+    double eff_motor_mean;        /* energy-weighted, motoring              */
+    /* trace following */
+    double speed_deficit_max_mps, speed_deficit_mean_mps;
+    double time_outside_band_s;
+    double distance_deficit_m;
+    /* limits applied: number of steps with each flag */
+    size_t n_torque_limit, n_friction, n_derated, n_batt_limit, n_speed_limit,
+        n_trace_miss, n_regen_blocked, n_map_outside, n_stall;
+    double derate_time_s;
+    int depleted;                 /* 1 if the SOC floor was reached        */
+    double depleted_time_s;
+} lev_summary;
+
+/* Runs the model over a whole cycle.  steps_out, when not NULL, must hold
+ * c->n entries and receives every step.  The summary covers the steps run;
+ * on depletion (with stop_on_depletion) the run stops there and returns
+ * LEV_E_DEPLETED with the time in the message. */
+int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
+            lev_step *steps_out, lev_summary *sum, lev_error *err);
+
+/* Trace-band check on finished steps: for each step, is the achieved speed
+ * inside [min - dv, max + dv] of the cycle over [t - dt_tol, t + dt_tol]?
+ * Returns the seconds outside. Works on the steps alone, no allocation. */
+double lev_trace_time_outside(const lev_cycle *c, const lev_step *steps,
+                              size_t n, double band_speed_mps,
+                              double band_time_s);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,725 @@
+/* Drive cycles: the CSV reader, linear resampling to the simulation step and
+ * the built-in cycles (CSV text embedded by cmake/cycles.cmake, read with the
+ * same parser as user files).  Load-time code: clarity over speed. */
+#include "internal.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------ */
+/* Built-in table (generated source, see cmake/cycles.cmake)            */
+/* ------------------------------------------------------------------ */
+
+/* Must match the declaration written by cmake/cycles.cmake. */
+struct lev_builtin_cycle {
+    const char *name;
+    const char *description;
+    const char *const *aliases; /* NULL-terminated */
+    const char *text;           /* NUL-terminated CSV text */
+    size_t text_len;
+};
+
+const struct lev_builtin_cycle *lev_builtin_cycle_table(size_t *count);
+const char *const *lev_builtin_cycle_name_list(void);
+
+/* ------------------------------------------------------------------ */
+/* Limits                                                               */
+/* ------------------------------------------------------------------ */
+
+#define CYCLE_DT_MAX_S 10.0
+#define CYCLE_SPEED_MAX_KMH 500.0
+#define CYCLE_SAMPLES_MAX 100000000.0 /* resampled length guard          */
+#define CYCLE_DS_MIN_M 1e-3           /* below: step too short for a grade */
+#define CYCLE_NODE_EPS 1e-9           /* relative snap to a data node      */
+#define CYCLE_MAX_COLS 3              /* time, speed, one grade source     */
+
+static const char accepted_columns[] =
+    "accepted columns: time_s (or t_s), exactly one of speed_kmh and "
+    "speed_mps, and optionally one of grade_pct, grade_rad, elevation_m";
+
+/* ------------------------------------------------------------------ */
+/* Allocation                                                           */
+/* ------------------------------------------------------------------ */
+
+static int check_dt(double dt_s, const char *file, lev_error *err)
+{
+    if (!isfinite(dt_s) || dt_s <= 0.0 || dt_s > CYCLE_DT_MAX_S)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
+                        "time step %g s is not valid: it must be a finite "
+                        "number > 0 and <= %g s",
+                        dt_s, CYCLE_DT_MAX_S);
+    return LEV_OK;
+}
+
+int lev_cycle_alloc(lev_cycle *c, size_t n, double dt_s, lev_error *err)
+{
+    if (!c)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "no cycle given");
+    memset(c, 0, sizeof *c);
+    int rc = check_dt(dt_s, "", err);
+    if (rc)
+        return rc;
+    if (n == 0)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "n",
+                        "a cycle needs at least one sample");
+    c->speed_mps = calloc(n, sizeof *c->speed_mps);
+    if (!c->speed_mps)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "",
+                        "out of memory for a cycle of %zu samples", n);
+    c->n = n;
+    c->dt_s = dt_s;
+    return LEV_OK;
+}
+
+void lev_cycle_free(lev_cycle *c)
+{
+    if (!c)
+        return;
+    free(c->speed_mps);
+    free(c->grade_rad);
+    memset(c, 0, sizeof *c);
+}
+
+double lev_cycle_distance_m(const lev_cycle *c)
+{
+    if (!c || !c->speed_mps)
+        return 0.0;
+    double sum = 0.0;
+    for (size_t i = 1; i < c->n; i++) /* interval i ends at sample i */
+        sum += c->speed_mps[i];
+    return sum * c->dt_s;
+}
+
+/* ------------------------------------------------------------------ */
+/* Small text helpers                                                   */
+/* ------------------------------------------------------------------ */
+
+static int is_blank(char ch)
+{
+    return ch == ' ' || ch == '\t';
+}
+
+/* Copies [b, e) into dst (size bytes), truncating. */
+static void copy_span(char *dst, size_t size, const char *b, const char *e)
+{
+    size_t n = (size_t)(e - b);
+    if (n >= size)
+        n = size - 1;
+    memcpy(dst, b, n);
+    dst[n] = '\0';
+}
+
+/* Case-insensitive name comparison that treats '-', '_' and ' ' alike. */
+static int name_char(unsigned char ch)
+{
+    if (ch == '-' || ch == ' ')
+        return '_';
+    return tolower(ch);
+}
+
+static int names_equal(const char *a, const char *b)
+{
+    for (;; a++, b++) {
+        int ca = name_char((unsigned char)*a), cb = name_char((unsigned char)*b);
+        if (ca != cb)
+            return 0;
+        if (ca == '\0')
+            return 1;
+    }
+}
+
+static int span_equal_ci(const char *b, const char *e, const char *word)
+{
+    size_t n = (size_t)(e - b);
+    if (strlen(word) != n)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        if (tolower((unsigned char)b[i]) != (unsigned char)word[i])
+            return 0;
+    return 1;
+}
+
+/* Cycle name from a file path: the base name without its extension. */
+static void stem_of(const char *path, char *dst, size_t size)
+{
+    if (!path || !*path) {
+        snprintf(dst, size, "cycle");
+        return;
+    }
+    const char *b = path;
+    for (const char *p = path; *p; p++)
+        if (*p == '/' || *p == '\\')
+            b = p + 1;
+    const char *e = b + strlen(b);
+    const char *dot = strrchr(b, '.');
+    if (dot && dot > b)
+        e = dot;
+    if (e == b) {
+        snprintf(dst, size, "cycle");
+        return;
+    }
+    copy_span(dst, size, b, e);
+}
+
+/* ------------------------------------------------------------------ */
+/* CSV reader                                                           */
+/* ------------------------------------------------------------------ */
+
+enum col_role {
+    COL_TIME,
+    COL_SPEED_KMH,
+    COL_SPEED_MPS,
+    COL_GRADE_PCT,
+    COL_GRADE_RAD,
+    COL_ELEVATION_M
+};
+
+static const struct {
+    const char *name;
+    int role;
+} known_columns[] = {
+    {"time_s", COL_TIME},           {"t_s", COL_TIME},
+    {"speed_kmh", COL_SPEED_KMH},   {"speed_mps", COL_SPEED_MPS},
+    {"grade_pct", COL_GRADE_PCT},   {"grade_rad", COL_GRADE_RAD},
+    {"elevation_m", COL_ELEVATION_M},
+};
+
+typedef struct csv_header {
+    int ncols;
+    int role[CYCLE_MAX_COLS];
+    char name[CYCLE_MAX_COLS][32];
+    int time_col, speed_col, grade_col; /* column index, -1 when absent */
+    int speed_role, grade_role;
+} csv_header;
+
+/* The raw samples, as read. */
+typedef struct csv_data {
+    size_t n, cap;
+    double *t_s;   /* shifted so that t_s[0] = 0 at the end */
+    double *v_mps;
+    double *g;     /* grade_rad, or elevation_m before conversion */
+    int *line;     /* file line of each sample (for messages) */
+} csv_data;
+
+static void csv_data_free(csv_data *d)
+{
+    free(d->t_s);
+    free(d->v_mps);
+    free(d->g);
+    free(d->line);
+    memset(d, 0, sizeof *d);
+}
+
+/* One logical line: [b, e) without the line break and surrounding blanks. */
+typedef struct csv_line {
+    const char *b, *e;
+    int number;
+} csv_line;
+
+/* Advances *pos to the next line that is neither blank nor a comment.
+ * Returns 0 at the end of the text. */
+static int next_line(const char **pos, int *number, csv_line *out)
+{
+    const char *p = *pos;
+    while (*p) {
+        const char *b = p;
+        while (*p && *p != '\n')
+            p++;
+        const char *e = p;
+        if (*p == '\n')
+            p++;
+        (*number)++;
+        if (e > b && e[-1] == '\r')
+            e--;
+        while (b < e && is_blank(*b))
+            b++;
+        while (e > b && is_blank(e[-1]))
+            e--;
+        if (b == e || *b == '#')
+            continue;
+        out->b = b;
+        out->e = e;
+        out->number = *number;
+        *pos = p;
+        return 1;
+    }
+    *pos = p;
+    return 0;
+}
+
+/* Explains a line that has no comma where one is expected. */
+static int separator_error(lev_error *err, const char *file, int line,
+                           const char *field, const csv_line *ln)
+{
+    const char *semi = memchr(ln->b, ';', (size_t)(ln->e - ln->b));
+    const char *tab = memchr(ln->b, '\t', (size_t)(ln->e - ln->b));
+    if (semi)
+        return lev_fail(err, LEV_E_PARSE, file, line, field,
+                        "expected ',' between fields; this looks like a "
+                        "semicolon-separated file (separate fields with ',' "
+                        "and write decimals with '.')");
+    if (tab)
+        return lev_fail(err, LEV_E_PARSE, file, line, field,
+                        "expected ',' between fields; this looks like a "
+                        "tab-separated file (separate fields with ',')");
+    return LEV_OK;
+}
+
+static int parse_header(const csv_line *ln, const char *file, csv_header *h,
+                        lev_error *err)
+{
+    memset(h, 0, sizeof *h);
+    h->time_col = h->speed_col = h->grade_col = -1;
+
+    if (!memchr(ln->b, ',', (size_t)(ln->e - ln->b))) {
+        int rc = separator_error(err, file, ln->number, "", ln);
+        if (rc)
+            return rc;
+    }
+
+    const char *p = ln->b;
+    int col = 0;
+    for (;;) {
+        const char *fb = p;
+        while (p < ln->e && *p != ',')
+            p++;
+        const char *fe = p;
+        while (fb < fe && is_blank(*fb))
+            fb++;
+        while (fe > fb && is_blank(fe[-1]))
+            fe--;
+
+        char name[64];
+        copy_span(name, sizeof name, fb, fe);
+        if (fb == fe)
+            return lev_fail(err, LEV_E_PARSE, file, ln->number, "",
+                            "header column %d has no name; %s", col + 1,
+                            accepted_columns);
+
+        int role = -1;
+        for (size_t k = 0; k < sizeof known_columns / sizeof known_columns[0];
+             k++)
+            if (span_equal_ci(fb, fe, known_columns[k].name))
+                role = known_columns[k].role;
+        if (role < 0)
+            return lev_fail(err, LEV_E_PARSE, file, ln->number, name,
+                            "unknown column '%s'; %s", name, accepted_columns);
+
+        int *slot = NULL;
+        const char *what = "";
+        switch (role) {
+        case COL_TIME: slot = &h->time_col; what = "time"; break;
+        case COL_SPEED_KMH:
+        case COL_SPEED_MPS: slot = &h->speed_col; what = "speed"; break;
+        default: slot = &h->grade_col; what = "grade"; break;
+        }
+        if (*slot >= 0)
+            return lev_fail(err, LEV_E_PARSE, file, ln->number, name,
+                            "column '%s' repeats the %s already given by "
+                            "column '%s'; give only one %s column",
+                            name, what, h->name[*slot], what);
+        if (col >= CYCLE_MAX_COLS) /* unreachable: a repeat is caught above */
+            return lev_fail(err, LEV_E_PARSE, file, ln->number, name,
+                            "too many columns; %s", accepted_columns);
+        *slot = col;
+        h->role[col] = role;
+        copy_span(h->name[col], sizeof h->name[col], fb, fe);
+        col++;
+
+        if (p >= ln->e)
+            break;
+        p++; /* skip ',' */
+    }
+    h->ncols = col;
+
+    if (h->time_col < 0)
+        return lev_fail(err, LEV_E_PARSE, file, ln->number, "time_s",
+                        "no time column; %s", accepted_columns);
+    if (h->speed_col < 0)
+        return lev_fail(err, LEV_E_PARSE, file, ln->number, "speed_kmh",
+                        "no speed column (speed_kmh or speed_mps); %s",
+                        accepted_columns);
+    h->speed_role = h->role[h->speed_col];
+    h->grade_role = h->grade_col >= 0 ? h->role[h->grade_col] : -1;
+    return LEV_OK;
+}
+
+static int grow(csv_data *d)
+{
+    size_t cap = d->cap ? d->cap * 2 : 256;
+    double *t = realloc(d->t_s, cap * sizeof *t);
+    if (t)
+        d->t_s = t;
+    double *v = realloc(d->v_mps, cap * sizeof *v);
+    if (v)
+        d->v_mps = v;
+    double *g = realloc(d->g, cap * sizeof *g);
+    if (g)
+        d->g = g;
+    int *l = realloc(d->line, cap * sizeof *l);
+    if (l)
+        d->line = l;
+    if (!t || !v || !g || !l)
+        return LEV_E_NOMEM;
+    d->cap = cap;
+    return LEV_OK;
+}
+
+/* Parses one numeric field [fb, fe) (blanks already trimmed at the ends of
+ * the line, not around commas). */
+static int parse_number(const char *fb, const char *fe, double *out,
+                        const char *file, int line, const char *col,
+                        const csv_line *ln, lev_error *err)
+{
+    char buf[128];
+    while (fb < fe && is_blank(*fb))
+        fb++;
+    while (fe > fb && is_blank(fe[-1]))
+        fe--;
+    if (fb == fe)
+        return lev_fail(err, LEV_E_PARSE, file, line, col,
+                        "empty field: a number is expected");
+    if ((size_t)(fe - fb) >= sizeof buf)
+        return lev_fail(err, LEV_E_PARSE, file, line, col,
+                        "field too long for a number");
+    copy_span(buf, sizeof buf, fb, fe);
+    char *end = NULL;
+    double x = strtod(buf, &end);
+    if (end == buf || *end != '\0') {
+        if (strchr(buf, ';')) {
+            int rc = separator_error(err, file, line, col, ln);
+            if (rc)
+                return rc;
+        }
+        return lev_fail(err, LEV_E_PARSE, file, line, col,
+                        "'%s' is not a number", buf);
+    }
+    if (!isfinite(x))
+        return lev_fail(err, LEV_E_INVALID, file, line, col,
+                        "'%s' is not a finite number", buf);
+    *out = x;
+    return LEV_OK;
+}
+
+static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
+                     csv_data *d, lev_error *err)
+{
+    /* count the fields first so that a ragged row is reported as such */
+    int nf = 1;
+    for (const char *p = ln->b; p < ln->e; p++)
+        nf += *p == ',';
+    if (nf != h->ncols) {
+        int rc = separator_error(err, file, ln->number, "", ln);
+        if (rc)
+            return rc;
+        if (nf > h->ncols)
+            return lev_fail(err, LEV_E_PARSE, file, ln->number, "",
+                            "row has %d fields but the header has %d (a "
+                            "decimal comma, as in 12,5, also gives this: "
+                            "write decimals with '.')",
+                            nf, h->ncols);
+        return lev_fail(err, LEV_E_PARSE, file, ln->number, "",
+                        "row has %d fields but the header has %d", nf,
+                        h->ncols);
+    }
+
+    double val[CYCLE_MAX_COLS] = {0};
+    const char *p = ln->b;
+    for (int c = 0; c < h->ncols; c++) {
+        const char *fb = p;
+        while (p < ln->e && *p != ',')
+            p++;
+        int rc = parse_number(fb, p, &val[c], file, ln->number, h->name[c],
+                              ln, err);
+        if (rc)
+            return rc;
+        p++; /* skip ',' (or the end) */
+    }
+
+    double t = val[h->time_col];
+    double v = val[h->speed_col];
+    const char *tname = h->name[h->time_col];
+    const char *vname = h->name[h->speed_col];
+    if (d->n > 0 && !(t > d->t_s[d->n - 1]))
+        return lev_fail(err, LEV_E_INVALID, file, ln->number, tname,
+                        "time %g s is not after %g s of line %d: time must "
+                        "increase strictly",
+                        t, d->t_s[d->n - 1], d->line[d->n - 1]);
+    double v_kmh = h->speed_role == COL_SPEED_KMH ? v : v * 3.6;
+    if (v < 0.0)
+        return lev_fail(err, LEV_E_INVALID, file, ln->number, vname,
+                        "negative speed %g", v);
+    if (v_kmh > CYCLE_SPEED_MAX_KMH)
+        return lev_fail(err, LEV_E_INVALID, file, ln->number, vname,
+                        "speed %g is above the %g km/h limit", v,
+                        CYCLE_SPEED_MAX_KMH);
+
+    double g = 0.0;
+    if (h->grade_col >= 0) {
+        double x = val[h->grade_col];
+        const char *gname = h->name[h->grade_col];
+        switch (h->grade_role) {
+        case COL_GRADE_PCT: g = atan(x / 100.0); break;
+        case COL_GRADE_RAD:
+            if (fabs(x) >= 2.0 * atan(1.0))
+                return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
+                                "grade %g rad is not between -pi/2 and pi/2",
+                                x);
+            g = x;
+            break;
+        default: g = x; break; /* elevation_m, converted later */
+        }
+    }
+
+    if (d->n == d->cap && grow(d))
+        return lev_fail(err, LEV_E_NOMEM, file, ln->number, "",
+                        "out of memory");
+    d->t_s[d->n] = t;
+    d->v_mps[d->n] = h->speed_role == COL_SPEED_KMH ? v / 3.6 : v;
+    d->g[d->n] = g;
+    d->line[d->n] = ln->number;
+    d->n++;
+    return LEV_OK;
+}
+
+/* Elevation to grade, on the raw samples.  The grade of sample i is the
+ * slope of the step that ends there: alpha_i = atan(dz / ds) with
+ * dz = z_i - z_(i-1) and ds = (v_(i-1) + v_i) / 2 * (t_i - t_(i-1)) from the
+ * speed trace.  A step shorter than 1 mm keeps the previous grade (its dz is
+ * ignored); samples before the first moving step take that step's grade, so
+ * a vehicle standing at the start already sees the hill ahead; a trace that
+ * never moves has grade 0. */
+static void elevation_to_grade(csv_data *d)
+{
+    double prev = 0.0;
+    double z_prev = d->g[0];
+    size_t first = 0; /* first sample with a known grade, 0: none yet */
+    for (size_t i = 1; i < d->n; i++) {
+        double ds = 0.5 * (d->v_mps[i - 1] + d->v_mps[i]) *
+                    (d->t_s[i] - d->t_s[i - 1]);
+        double z = d->g[i];
+        if (ds >= CYCLE_DS_MIN_M) {
+            prev = atan((z - z_prev) / ds);
+            if (!first)
+                first = i;
+        }
+        z_prev = z;
+        d->g[i] = prev;
+    }
+    if (first) {
+        for (size_t i = 0; i < first; i++)
+            d->g[i] = d->g[first];
+    } else {
+        for (size_t i = 0; i < d->n; i++)
+            d->g[i] = 0.0;
+    }
+}
+
+/* Linear resampling of the raw samples (t_s[0] = 0) onto t = k * dt. */
+static void resample(const csv_data *d, lev_cycle *c, int with_grade)
+{
+    double t_end = d->t_s[d->n - 1];
+    size_t j = 0;
+    for (size_t k = 0; k < c->n; k++) {
+        double t = (double)k * c->dt_s;
+        if (t > t_end)
+            t = t_end;
+        while (j + 2 < d->n && d->t_s[j + 1] <= t)
+            j++;
+        double ta = d->t_s[j], tb = d->t_s[j + 1];
+        double w = (t - ta) / (tb - ta);
+        if (w < CYCLE_NODE_EPS)
+            w = 0.0;
+        else if (w > 1.0 - CYCLE_NODE_EPS)
+            w = 1.0;
+        c->speed_mps[k] = w == 1.0 ? d->v_mps[j + 1]
+                                   : d->v_mps[j] + w * (d->v_mps[j + 1] -
+                                                        d->v_mps[j]);
+        if (with_grade)
+            c->grade_rad[k] = w == 1.0 ? d->g[j + 1]
+                                       : d->g[j] + w * (d->g[j + 1] - d->g[j]);
+    }
+}
+
+/* The parser proper: `file` names the source in messages, `name` becomes
+ * lev_cycle.name. */
+static int parse_cycle(const char *text, const char *file, const char *name,
+                       double dt_s, lev_cycle *out, lev_error *err)
+{
+    if (!file)
+        file = "";
+    if (!out)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "", "no cycle given");
+    memset(out, 0, sizeof *out);
+    if (!text)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "", "no text given");
+    int rc = check_dt(dt_s, file, err);
+    if (rc)
+        return rc;
+
+    const char *pos = text;
+    if ((unsigned char)pos[0] == 0xEF && (unsigned char)pos[1] == 0xBB &&
+        (unsigned char)pos[2] == 0xBF)
+        pos += 3; /* UTF-8 byte order mark */
+
+    int number = 0;
+    csv_line ln;
+    if (!next_line(&pos, &number, &ln))
+        return lev_fail(err, LEV_E_PARSE, file, 0, "",
+                        "empty cycle: no header row (expected e.g. "
+                        "'time_s,speed_kmh')");
+    csv_header h;
+    rc = parse_header(&ln, file, &h, err);
+    if (rc)
+        return rc;
+    int header_line = ln.number;
+
+    csv_data d = {0};
+    while (next_line(&pos, &number, &ln)) {
+        rc = parse_row(&ln, file, &h, &d, err);
+        if (rc) {
+            csv_data_free(&d);
+            return rc;
+        }
+    }
+    if (d.n < 2) {
+        size_t found = d.n;
+        csv_data_free(&d);
+        return lev_fail(err, LEV_E_INVALID, file,
+                        found ? ln.number : header_line, "",
+                        "a cycle needs at least 2 samples, found %zu", found);
+    }
+
+    /* the cycle starts at 0 whatever the first time in the file */
+    double t0 = d.t_s[0];
+    for (size_t i = 0; i < d.n; i++)
+        d.t_s[i] -= t0;
+    double t_end = d.t_s[d.n - 1];
+    if (!isfinite(t_end) || t_end / dt_s > CYCLE_SAMPLES_MAX) {
+        csv_data_free(&d);
+        return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
+                        "a %g s cycle at a %g s step needs more than %.0f "
+                        "samples",
+                        t_end, dt_s, CYCLE_SAMPLES_MAX);
+    }
+    if (h.grade_role == COL_ELEVATION_M)
+        elevation_to_grade(&d);
+
+    double n_steps = floor(t_end / dt_s + 1e-9);
+    size_t n = (size_t)n_steps + 1;
+    rc = lev_cycle_alloc(out, n, dt_s, err);
+    if (rc) {
+        csv_data_free(&d);
+        return rc;
+    }
+    if (h.grade_col >= 0) {
+        out->grade_rad = calloc(n, sizeof *out->grade_rad);
+        if (!out->grade_rad) {
+            csv_data_free(&d);
+            lev_cycle_free(out);
+            return lev_fail(err, LEV_E_NOMEM, file, 0, "",
+                            "out of memory for a cycle of %zu samples", n);
+        }
+    }
+    resample(&d, out, h.grade_col >= 0);
+    copy_span(out->name, sizeof out->name, name, name + strlen(name));
+    csv_data_free(&d);
+    return LEV_OK;
+}
+
+int lev_cycle_parse_csv(const char *text, const char *file, double dt_s,
+                        lev_cycle *out, lev_error *err)
+{
+    char name[sizeof out->name];
+    stem_of(file, name, sizeof name);
+    return parse_cycle(text, file, name, dt_s, out, err);
+}
+
+int lev_cycle_load(const char *path, double dt_s, lev_cycle *out,
+                   lev_error *err)
+{
+    if (out)
+        memset(out, 0, sizeof *out);
+    if (!path || !*path)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "no cycle file given");
+    int rc = check_dt(dt_s, path, err);
+    if (rc)
+        return rc;
+    char *text = NULL;
+    rc = lev_read_file(path, &text, NULL, err);
+    if (rc)
+        return rc;
+    rc = lev_cycle_parse_csv(text, path, dt_s, out, err);
+    free(text);
+    return rc;
+}
+
+/* ------------------------------------------------------------------ */
+/* Built-in cycles                                                      */
+/* ------------------------------------------------------------------ */
+
+static const struct lev_builtin_cycle *find_builtin(const char *name)
+{
+    if (!name)
+        return NULL;
+    size_t count = 0;
+    const struct lev_builtin_cycle *tab = lev_builtin_cycle_table(&count);
+    for (size_t i = 0; i < count; i++)
+        if (names_equal(name, tab[i].name))
+            return &tab[i];
+    for (size_t i = 0; i < count; i++)
+        for (const char *const *a = tab[i].aliases; a && *a; a++)
+            if (names_equal(name, *a))
+                return &tab[i];
+    return NULL;
+}
+
+const char *const *lev_cycle_builtin_names(void)
+{
+    return lev_builtin_cycle_name_list();
+}
+
+const char *lev_cycle_builtin_describe(const char *name)
+{
+    const struct lev_builtin_cycle *b = find_builtin(name);
+    return b ? b->description : NULL;
+}
+
+int lev_cycle_builtin(const char *name, double dt_s, lev_cycle *out,
+                      lev_error *err)
+{
+    if (out)
+        memset(out, 0, sizeof *out);
+    if (!name)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "cycle",
+                        "no cycle name given");
+    const struct lev_builtin_cycle *b = find_builtin(name);
+    if (!b) {
+        char list[320] = "";
+        size_t used = 0;
+        for (const char *const *nm = lev_builtin_cycle_name_list(); *nm; nm++) {
+            size_t len = strlen(*nm);
+            if (used + len + 8 >= sizeof list) {
+                memcpy(list + used, "...", 4);
+                break;
+            }
+            if (used) {
+                memcpy(list + used, ", ", 2);
+                used += 2;
+            }
+            memcpy(list + used, *nm, len + 1);
+            used += len;
+        }
+        return lev_fail(err, LEV_E_UNKNOWN, "", 0, "cycle",
+                        "unknown built-in cycle '%.32s' (`levsim cycles` and "
+                        "docs/cycles.md list them with their aliases); "
+                        "built-in: %s",
+                        name, list);
+    }
+    char file[96];
+    snprintf(file, sizeof file, "%s (built-in)", b->name);
+    return parse_cycle(b->text, file, b->name, dt_s, out, err);
+}

@@ -1,0 +1,126 @@
+/* Status names, error reports and whole-file reading. */
+#include "internal.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *lev_status_name(int status)
+{
+    switch (status) {
+    case LEV_OK: return "ok";
+    case LEV_E_INVALID: return "invalid value";
+    case LEV_E_PARSE: return "parse error";
+    case LEV_E_IO: return "input/output error";
+    case LEV_E_NOMEM: return "out of memory";
+    case LEV_E_UNKNOWN: return "unknown name";
+    case LEV_E_DEPLETED: return "battery depleted";
+    case LEV_E_RANGE: return "out of range";
+    default: return "unknown status";
+    }
+}
+
+void lev_error_clear(lev_error *err)
+{
+    if (err)
+        memset(err, 0, sizeof *err);
+}
+
+static void copy_str(char *dst, size_t size, const char *src)
+{
+    if (!src)
+        src = "";
+    size_t n = strlen(src);
+    if (n >= size)
+        n = size - 1;
+    memcpy(dst, src, n);
+    dst[n] = '\0';
+}
+
+int lev_fail(lev_error *err, int status, const char *file, int line,
+             const char *field, const char *fmt, ...)
+{
+    if (!err)
+        return status;
+    copy_str(err->file, sizeof err->file, file);
+    copy_str(err->field, sizeof err->field, field);
+    err->line = line;
+
+    char text[768];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+
+    char where[400] = "";
+    size_t used = 0;
+    if (file && *file)
+        used += (size_t)snprintf(where + used, sizeof where - used, "%s:", file);
+    if (line > 0 && used < sizeof where)
+        used += (size_t)snprintf(where + used, sizeof where - used, "%d:", line);
+    if (field && *field && used < sizeof where)
+        snprintf(where + used, sizeof where - used, "%s%s:", used ? " " : "",
+                 field);
+    if (where[0]) /* precisions keep the sum within the message's 1024 */
+        snprintf(err->message, sizeof err->message, "%.250s %.767s", where,
+                 text);
+    else
+        snprintf(err->message, sizeof err->message, "%s", text);
+    return status;
+}
+
+int lev_read_file(const char *path, char **text, size_t *len, lev_error *err)
+{
+    *text = NULL;
+    if (len)
+        *len = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return lev_fail(err, LEV_E_IO, path, 0, "", "cannot open: %s",
+                        strerror(errno));
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    if (!buf) {
+        fclose(f);
+        return lev_fail(err, LEV_E_NOMEM, path, 0, "", "out of memory");
+    }
+    for (;;) {
+        if (n + 1 >= cap) {
+            if (cap > ((size_t)1 << 31)) {
+                free(buf);
+                fclose(f);
+                return lev_fail(err, LEV_E_IO, path, 0, "", "file too large");
+            }
+            char *nb = realloc(buf, cap * 2);
+            if (!nb) {
+                free(buf);
+                fclose(f);
+                return lev_fail(err, LEV_E_NOMEM, path, 0, "", "out of memory");
+            }
+            buf = nb;
+            cap *= 2;
+        }
+        size_t got = fread(buf + n, 1, cap - 1 - n, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    int bad = ferror(f);
+    fclose(f);
+    if (bad) {
+        free(buf);
+        return lev_fail(err, LEV_E_IO, path, 0, "", "read error");
+    }
+    buf[n] = '\0';
+    if (memchr(buf, '\0', n)) {
+        free(buf);
+        return lev_fail(err, LEV_E_PARSE, path, 0, "",
+                        "file contains a NUL byte: not a text file");
+    }
+    *text = buf;
+    if (len)
+        *len = n;
+    return LEV_OK;
+}

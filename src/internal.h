@@ -1,0 +1,47 @@
+/* Internal helpers shared by the library's source files. */
+#ifndef LEVSIM_INTERNAL_H
+#define LEVSIM_INTERNAL_H
+
+#include "levsim/levsim.h"
+
+#if defined(__GNUC__)
+#define LEV_PRINTF(a, b) __attribute__((format(printf, a, b)))
+#else
+#define LEV_PRINTF(a, b)
+#endif
+
+/* Fills err (when not NULL) with file, line, field and a formatted message
+ * "file:line: field: text" and returns status. */
+int lev_fail(lev_error *err, int status, const char *file, int line,
+             const char *field, const char *fmt, ...) LEV_PRINTF(6, 7);
+
+/* Reads a whole file into a NUL-terminated malloc'd buffer. */
+int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
+
+#endif
+
+/* Builders used by the defaults and by the vehicle file when a user gives
+ * the ratings but not the curves. */
+
+/* Rebuilds v->motor_peak_torque from motor_peak_torque_Nm, motor_peak_power_W
+ * and motor_max_speed_radps: constant torque to the base speed
+ * P_peak / T_peak, constant power above it, up to the maximum speed. */
+void lev_build_motor_curve(lev_vehicle *v);
+
+/* Rebuilds v->battery_ocv and v->battery_r for a pack of `units` series
+ * units, scaling the default lead-acid shapes so that OCV(1) = units *
+ * unit_ocv_V and R(1) = units * unit_r_ohm. */
+void lev_build_battery_tables(lev_vehicle *v, int units, double unit_ocv_V,
+                              double unit_r_ohm);
+
+/* Rebuilds v->motor_eff from the default loss model scaled to the motor's
+ * ratings (see docs/model.md). */
+void lev_build_motor_eff_map(lev_vehicle *v);
+
+/* Rebuilds v->cvt_map from the default ratio schedule for the vehicle's
+ * ratio range and motor speed range. */
+void lev_build_cvt_map(lev_vehicle *v);
+
+/* Table lookup on the index of the interval holding x: returns i with
+ * x[i] <= x < x[i+1], clamped to [0, n-2]. */
+int lev_axis_index(const double *axis, int n, double x);

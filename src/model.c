@@ -1,0 +1,529 @@
+/* The per-step model: road load -> wheel, final drive, gearbox -> motor ->
+ * inverter and auxiliaries -> battery, and the forward correction to the
+ * speed the vehicle really reaches.  See docs/model.md for the equations
+ * and where levsim departs from the thesis (and why). */
+#include "internal.h"
+
+#include <math.h>
+#include <string.h>
+
+static void axis_prepare(lev_axis *a, const double *x, int n)
+{
+    memset(a, 0, sizeof *a);
+    a->n = n;
+    a->x0 = x[0];
+    if (n < 2)
+        return;
+    double range = x[n - 1] - x[0], dx = range / (n - 1);
+    a->inv_dx = 1.0 / dx;
+    a->uniform = 1;
+    for (int i = 1; i < n && a->uniform; i++)
+        if (fabs(x[i] - (x[0] + dx * i)) > 1e-9 * dx)
+            a->uniform = 0;
+    for (int i = 0; i + 1 < n; i++)
+        a->inv_w[i] = 1.0 / (x[i + 1] - x[i]);
+    a->inv_bucket = LEV_AXIS_BUCKETS / range;
+    int i = 0;
+    for (int b = 0; b < LEV_AXIS_BUCKETS; b++) {
+        double start = x[0] + range * b / LEV_AXIS_BUCKETS;
+        while (i < n - 2 && x[i + 1] <= start)
+            i++;
+        a->bucket[b] = (unsigned char)i;
+    }
+}
+
+int lev_model_init(lev_model *m, const lev_vehicle *v, lev_error *err)
+{
+    int st = lev_vehicle_check(v, "", err);
+    if (st)
+        return st;
+    memset(m, 0, sizeof *m);
+    m->veh = *v;
+    m->mass_at_kg = v->mass_kg * v->apparent_mass_coef;
+    if (v->gearbox == LEV_GEARBOX_CVT && v->ratio_count > 1) {
+        m->ratio_step = (v->ratio_max - v->ratio_min) / (v->ratio_count - 1);
+        m->inv_ratio_step = 1.0 / m->ratio_step;
+    }
+    m->aero_coef = 0.5 * v->air_density_kgpm3 * v->frontal_area_m2 * v->drag_coef;
+    m->inv_r_d = 1.0 / v->rolling_radius_m;
+    m->fd_trac = 1.0 / (v->final_drive_ratio * v->final_drive_eff);
+    m->fd_brake = v->final_drive_eff / v->final_drive_ratio;
+    m->inv_eta_inv = 1.0 / v->inverter_eff;
+    m->p_aux_dc_W = v->aux_power_W / v->inverter_eff;
+    m->inv_t_peak = 1.0 / v->motor_peak_torque_Nm;
+    m->inv_v_max = v->max_speed_mps > 0.0 ? 1.0 / v->max_speed_mps : 0.0;
+    m->derate_factor = v->motor_rated_power_W / v->motor_peak_power_W;
+    m->inv_capacity_As = 1.0 / (3600.0 * v->capacity_Ah);
+    m->ocv_r_same_axis = v->battery_ocv.n == v->battery_r.n &&
+        memcmp(v->battery_ocv.x, v->battery_r.x,
+               sizeof(double) * (size_t)v->battery_ocv.n) == 0;
+    m->cos_grade = cos(v->grade_rad);
+    m->sin_grade = sin(v->grade_rad);
+    m->has_inertia = v->wheel_inertia_kgm2 > 0.0 || v->motor_inertia_kgm2 > 0.0;
+    const lev_vehicle *w = &m->veh;
+    if (w->gearbox == LEV_GEARBOX_CVT) {
+        axis_prepare(&m->ax_cvt_w, w->cvt_map.x, w->cvt_map.nx);
+        axis_prepare(&m->ax_cvt_p, w->cvt_map.y, w->cvt_map.ny);
+    }
+    axis_prepare(&m->ax_eff_t, w->motor_eff.x, w->motor_eff.nx);
+    axis_prepare(&m->ax_eff_w, w->motor_eff.y, w->motor_eff.ny);
+    axis_prepare(&m->ax_peak, w->motor_peak_torque.x, w->motor_peak_torque.n);
+    axis_prepare(&m->ax_geff, w->gearbox_eff.x, w->gearbox_eff.n);
+    axis_prepare(&m->ax_ocv, w->battery_ocv.x, w->battery_ocv.n);
+    axis_prepare(&m->ax_r, w->battery_r.x, w->battery_r.n);
+    m->ngears = w->gearbox == LEV_GEARBOX_CVT ? w->ratio_count : 1;
+    for (int k = 0; k < m->ngears; k++) {
+        lev_gear *g = &m->gear[k];
+        g->ratio = w->ratio_min + k * m->ratio_step;
+        g->eta_g = lev_table1_eval(&w->gearbox_eff, g->ratio, NULL);
+        if (w->gearbox_eff.n == 1)
+            g->eta_g = w->gearbox_eff.y[0];
+        g->eta_dl = g->eta_g * w->final_drive_eff;
+        g->inv_eta_dl = 1.0 / g->eta_dl;
+        double tau = w->final_drive_ratio * g->ratio, r = w->rolling_radius_m;
+        g->w_per_v = tau / r;
+        g->t_trac = r / (tau * g->eta_dl);
+        g->t_brake = r * g->eta_dl / tau;
+        g->f_per_t = tau / (g->eta_dl * r);
+    }
+    return LEV_OK;
+}
+
+/* Interval index and fraction of v on a prepared axis; v is clamped to the
+ * axis and *outside set when it had to be. */
+static inline int axis_locate(const lev_axis *a, const double *x, double v,
+                              double *frac, int *outside)
+{
+    int n = a->n;
+    if (!(v > x[0] && v < x[n - 1])) {
+        *outside |= v < x[0] || v > x[n - 1];
+        int last = v > x[0];
+        *frac = last ? 1.0 : 0.0;
+        return last ? n - 2 : 0;
+    }
+    int i;
+    if (a->uniform) {
+        double f = (v - a->x0) * a->inv_dx;
+        i = (int)f;
+        if (i > n - 2)
+            i = n - 2;
+        *frac = f - i;
+        return i;
+    }
+    int b = (int)((v - a->x0) * a->inv_bucket);
+    if (b > LEV_AXIS_BUCKETS - 1)
+        b = LEV_AXIS_BUCKETS - 1;
+    i = a->bucket[b];
+    while (i < n - 2 && x[i + 1] <= v)
+        i++;
+    *frac = (v - x[i]) * a->inv_w[i];
+    return i;
+}
+
+static inline double eval1(const lev_axis *a, const lev_table1 *t, double x,
+                           int *outside)
+{
+    if (t->n == 1)
+        return t->y[0];
+    double f;
+    int i = axis_locate(a, t->x, x, &f, outside);
+    return t->y[i] + f * (t->y[i + 1] - t->y[i]);
+}
+
+static inline double eval2(const lev_axis *ax, const lev_axis *ay,
+                           const lev_table2 *t, double x, double y,
+                           int *outside)
+{
+    double fx, fy;
+    int i = axis_locate(ax, t->x, x, &fx, outside);
+    int j = axis_locate(ay, t->y, y, &fy, outside);
+    const double *r0 = t->z + i * t->ny, *r1 = r0 + t->ny;
+    double a = r0[j] + fy * (r0[j + 1] - r0[j]);
+    double b = r1[j] + fy * (r1[j + 1] - r1[j]);
+    return a + fx * (b - a);
+}
+
+void lev_state_init(const lev_model *m, lev_state *s, double soc0)
+{
+    memset(s, 0, sizeof *s);
+    s->soc = soc0;
+    s->ratio_prev = m->veh.ratio_min;
+}
+
+/* Gear for the final-drive speed and resistant power: the map value
+ * snapped to the nearest admissible ratio. */
+static inline int gear_index(const lev_model *m, double omega_fd, double p_r,
+                             unsigned *flags)
+{
+    const lev_vehicle *v = &m->veh;
+    if (v->gearbox == LEV_GEARBOX_FIXED)
+        return 0;
+    int outside = 0;
+    double r = eval2(&m->ax_cvt_w, &m->ax_cvt_p, &v->cvt_map, omega_fd, p_r,
+                     &outside);
+    if (outside)
+        *flags |= LEV_F_MAP_OUTSIDE;
+    double k = (r - v->ratio_min) * m->inv_ratio_step + 0.5;
+    int i = k > 0.0 ? (int)k : 0;
+    return i < m->ngears ? i : m->ngears - 1;
+}
+
+/* Reasons a demand cannot be met. */
+enum { LIM_TORQUE = 1, LIM_BATTERY = 2, LIM_SPEED = 4, LIM_STALL = 8 };
+
+/* What stays the same for every speed tried within one step. */
+typedef struct step_ctx {
+    double grade, dt, inv_dt;
+    double f_roll_N, f_grade_N; /* rolling (when moving) and grade forces  */
+    double ocv, res, p_max, inv_p_max; /* battery at the SOC at step start */
+} step_ctx;
+
+/* Evaluates the whole chain at speed v (end of step), with the acceleration
+ * (v - v_prev) / dt (0 on the first step).  Fills *o, sets *excess to how
+ * far the demand exceeds the tightest limit (> 0: infeasible; relative to
+ * that limit) and returns the limits exceeded (0: feasible). */
+static int chain(const lev_model *m, const lev_state *s, double v,
+                 const step_ctx *cx, lev_step *o, double *excess)
+{
+    const lev_vehicle *p = &m->veh;
+    int lim = 0;
+    unsigned flags = 0;
+    double ex = -1.0;
+    double a = s->started ? (v - s->speed_mps) * cx->inv_dt : 0.0;
+    double r_d = p->rolling_radius_m;
+
+    /* 1. road load */
+    double f_roll = v > 0.0 ? cx->f_roll_N : 0.0;
+    double f_grade = cx->f_grade_N;
+    double f_aero = m->aero_coef * v * v;
+    double mass_at = m->mass_at_kg;
+    if (m->has_inertia) /* wheels now; the motor's share once tau_g is known */
+        mass_at = p->mass_kg + p->wheel_inertia_kgm2 * m->inv_r_d * m->inv_r_d;
+    double f_total = f_roll + f_grade + f_aero + mass_at * a;
+    double p_r = f_total * v;
+
+    /* 2. driveline speeds and the gearbox ratio */
+    double w_w = v * m->inv_r_d;
+    double w_fd = w_w * p->final_drive_ratio;
+    const lev_gear *g = &m->gear[gear_index(m, w_fd, p_r, &flags)];
+    if (m->has_inertia && p->motor_inertia_kgm2 > 0.0) {
+        mass_at += p->motor_inertia_kgm2 * g->w_per_v * g->w_per_v;
+        f_total = f_roll + f_grade + f_aero + mass_at * a;
+        p_r = f_total * v;
+    }
+    double w_m = v * g->w_per_v;
+
+    /* 3. torques: traction divides by the efficiencies, braking multiplies
+     * (power then flows from the wheels to the motor), and in braking only
+     * the driving axle's share goes through the driveline. */
+    double t_w = f_total * r_d;
+    int braking = f_total < 0.0;
+    double share = braking ? p->driving_axle_share : 1.0;
+    double t_fd = share * t_w * (braking ? m->fd_brake : m->fd_trac);
+    double t_req = braking ? share * f_total * g->t_brake : f_total * g->t_trac;
+
+    /* 4. available torque: symmetric peak curve, derated to rated power */
+    int outside = 0;
+    double t_avail = 0.0;
+    if (w_m <= p->motor_max_speed_radps) {
+        t_avail = eval1(&m->ax_peak, &p->motor_peak_torque, w_m, &outside);
+        if (s->derated)
+            t_avail *= m->derate_factor;
+    }
+    double t_m, t_fric = 0.0, f_fric = 0.0;
+    if (t_req > 0.0) {
+        t_m = t_req;
+        if (t_req > t_avail * (1.0 + 1e-12)) {
+            lim |= v > 0.0 || s->speed_mps > 0.0 ? LIM_TORQUE : LIM_STALL;
+            t_m = t_avail;
+        }
+        double e = (t_req - t_avail) * m->inv_t_peak;
+        ex = e > ex ? e : ex;
+    } else if (t_req < 0.0) {
+        if (s->soc >= p->soc_max) {
+            t_m = 0.0;
+            flags |= LEV_F_REGEN_BLOCKED;
+        } else {
+            t_m = t_req < -t_avail ? -t_avail : t_req;
+        }
+        t_fric = t_req - t_m;
+        /* friction: driven axle's share, plus the driving axle's part the
+         * motor does not take, back at the wheels */
+        f_fric = (1.0 - share) * f_total + t_fric * g->f_per_t;
+        if (t_fric < 0.0)
+            flags |= LEV_F_FRICTION;
+    } else {
+        t_m = 0.0;
+    }
+    if (m->inv_v_max > 0.0 && f_total > 0.0) {
+        if (v > p->max_speed_mps * (1.0 + 1e-12))
+            lim |= LIM_SPEED;
+        double e = (v - p->max_speed_mps) * m->inv_v_max;
+        ex = e > ex ? e : ex;
+    }
+
+    /* 5. motor power through the efficiency map: divided when motoring,
+     * multiplied when generating */
+    double p_mech = t_m * w_m;
+    double eta_m = eval2(&m->ax_eff_t, &m->ax_eff_w, &p->motor_eff, t_m, w_m,
+                         &outside);
+    if (outside)
+        flags |= LEV_F_MAP_OUTSIDE;
+    double p_elec, loss_motor;
+    if (p_mech >= 0.0) {
+        double inv = 1.0 / eta_m;
+        p_elec = p_mech * inv;
+        loss_motor = p_mech * (inv - 1.0);
+    } else {
+        p_elec = p_mech * eta_m;
+        loss_motor = -p_mech * (1.0 - eta_m);
+    }
+
+    /* 6. inverter and auxiliaries (the auxiliaries draw through it) */
+    double eta_inv = p->inverter_eff;
+    double p_motor_dc = p_elec >= 0.0 ? p_elec * m->inv_eta_inv : p_elec * eta_inv;
+    double p_batt = p_motor_dc + m->p_aux_dc_W;
+
+    /* 7. battery: Rint, I from the power balance OCV*I = P + R*I^2 */
+    double ocv = cx->ocv, res = cx->res, p_max = cx->p_max;
+    {
+        double e = (p_batt - p_max) * cx->inv_p_max;
+        ex = e > ex ? e : ex;
+    }
+    if (p_batt > p_max * (1.0 + 1e-12)) {
+        lim |= LIM_BATTERY;
+        p_batt = p_max;
+    }
+    double disc = ocv * ocv - 4.0 * res * p_batt;
+    if (disc < 0.0)
+        disc = 0.0;
+    /* 2P / (OCV + sqrt(.)) is the thesis's root without the cancellation */
+    double cur = 2.0 * p_batt / (ocv + sqrt(disc));
+
+    o->speed_mps = v;
+    o->accel_mps2 = a;
+    o->grade_rad = cx->grade;
+    o->f_roll_N = f_roll;
+    o->f_grade_N = f_grade;
+    o->f_aero_N = f_aero;
+    o->f_inertia_N = mass_at * a;
+    o->f_total_N = f_total;
+    o->p_wheel_W = p_r;
+    o->omega_wheel_radps = w_w;
+    o->omega_fd_radps = w_fd;
+    o->omega_motor_radps = w_m;
+    o->torque_wheel_Nm = t_w;
+    o->torque_fd_Nm = t_fd;
+    o->ratio_gearbox = g->ratio;
+    o->eff_gearbox = g->eta_g;
+    o->torque_req_Nm = t_req;
+    o->torque_peak_Nm = t_req < 0.0 ? -t_avail : t_avail;
+    o->torque_motor_Nm = t_m;
+    o->torque_friction_Nm = t_fric;
+    o->f_friction_N = f_fric;
+    o->p_motor_mech_W = p_mech;
+    o->eff_motor = eta_m;
+    o->p_motor_elec_W = p_elec;
+    o->p_aux_W = p->aux_power_W;
+    o->p_battery_W = p_batt;
+    o->p_battery_max_W = p_max;
+    o->ocv_V = ocv;
+    o->r_ohm = res;
+    o->current_A = cur;
+    o->voltage_V = ocv - cur * res;
+    /* losses, each from its own definition (the audit sums them) */
+    o->loss_driveline_W = p_mech >= 0.0 ? p_mech * (1.0 - g->eta_dl)
+                                        : -p_mech * (g->inv_eta_dl - 1.0);
+    o->loss_motor_W = loss_motor;
+    o->loss_inverter_W = (p_elec >= 0.0 ? p_elec * (m->inv_eta_inv - 1.0)
+                                        : -p_elec * (1.0 - eta_inv)) +
+                         p->aux_power_W * (m->inv_eta_inv - 1.0);
+    o->loss_battery_W = cur * cur * res;
+    o->loss_friction_W = -f_fric * v;
+    o->flags = flags;
+    *excess = ex;
+    return lim;
+}
+
+/* Highest speed in [lo, hi] whose demand is feasible, given feasible(lo)
+ * and !feasible(hi): Illinois (regula falsi with halving) on the excess,
+ * falling back to bisection when the bracket stops shrinking, to 1e-9 m/s. */
+static double solve_speed(const lev_model *m, const lev_state *s,
+                          const step_ctx *cx, double lo, double f_lo,
+                          double hi, double f_hi, lev_step *trial)
+{
+    int side = 0;
+    double width = hi - lo;
+    for (int it = 0; it < 100 && hi - lo > 1e-9 * (1.0 + hi); it++) {
+        double x;
+        if (it % 3 == 2 && hi - lo > 0.5 * width) {
+            x = 0.5 * (lo + hi); /* the bracket shrank too little: bisect */
+        } else {
+            x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+            double guard = 1e-3 * (hi - lo);
+            if (!(x > lo + guard && x < hi - guard))
+                x = !(x > lo + guard) ? lo + guard : hi - guard;
+        }
+        if (it % 3 == 2)
+            width = hi - lo;
+        double fx;
+        if (chain(m, s, x, cx, trial, &fx)) {
+            hi = x;
+            f_hi = fx > 0.0 ? fx : 1e-300;
+            if (side == 1)
+                f_lo *= 0.5;
+            side = 1;
+        } else {
+            lo = x;
+            f_lo = fx;
+            if (side == -1)
+                f_hi *= 0.5;
+            side = -1;
+            if (fx > -1e-12)
+                break; /* on the limit */
+        }
+    }
+    return lo;
+}
+
+int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
+                     double grade_rad, double dt_s, lev_step *out)
+{
+    /* comparisons are false for NaN, so this also rejects NaN and inf */
+    if (!(v_target_mps >= 0.0 && v_target_mps < 1e3 && grade_rad > -1.6 &&
+          grade_rad < 1.6 && dt_s > 0.0 && dt_s < 1e6))
+        return LEV_E_INVALID;
+    const lev_vehicle *p = &m->veh;
+    step_ctx cx;
+    cx.grade = grade_rad;
+    double cos_a = m->cos_grade, sin_a = m->sin_grade;
+    if (grade_rad != p->grade_rad) {
+        cos_a = cos(grade_rad);
+        sin_a = sin(grade_rad);
+    }
+    double weight_N = p->mass_kg * p->gravity_mps2;
+    cx.f_roll_N = weight_N * p->rolling_coef * cos_a;
+    cx.f_grade_N = weight_N * sin_a;
+    cx.dt = dt_s;
+    cx.inv_dt = 1.0 / dt_s;
+    int ob = 0;
+    if (m->ocv_r_same_axis) {
+        double f;
+        int i = axis_locate(&m->ax_ocv, p->battery_ocv.x, s->soc, &f, &ob);
+        const double *yo = p->battery_ocv.y, *yr = p->battery_r.y;
+        cx.ocv = yo[i] + f * (yo[i + 1] - yo[i]);
+        cx.res = yr[i] + f * (yr[i + 1] - yr[i]);
+    } else {
+        cx.ocv = eval1(&m->ax_ocv, &p->battery_ocv, s->soc, &ob);
+        cx.res = eval1(&m->ax_r, &p->battery_r, s->soc, &ob);
+    }
+    cx.p_max = cx.ocv * cx.ocv / (4.0 * cx.res);
+    cx.inv_p_max = 1.0 / cx.p_max;
+
+    double ex_t;
+    int lim = chain(m, s, v_target_mps, &cx, out, &ex_t);
+    int first_lim = lim;
+    if (lim && v_target_mps > 0.0) {
+        /* The demand cannot be met: find the highest speed whose demand the
+         * motor, battery and governor can meet over this step (the force
+         * balance of thesis section 2.6 solved at the achieved speed), and
+         * compute the step there. */
+        lev_step trial;
+        double hi = v_target_mps, f_hi = ex_t, lo = 0.0, f_lo;
+        int done = 0;
+        if ((lim & LIM_SPEED) && p->max_speed_mps < hi) {
+            /* governed: the top speed itself is the usual answer */
+            double fv;
+            if (!chain(m, s, p->max_speed_mps, &cx, out, &fv)) {
+                done = 1;
+                lim = 0;
+            } else {
+                hi = p->max_speed_mps;
+                f_hi = fv;
+            }
+        }
+        if (!done) {
+            /* bracket: the previous speed is usually feasible and close */
+            int lim_lo = 0;
+            double guess = s->started ? s->speed_mps : 0.0;
+            if (guess > 0.0 && guess < hi) {
+                double fg;
+                if (!chain(m, s, guess, &cx, &trial, &fg)) {
+                    lo = guess;
+                    f_lo = fg;
+                } else {
+                    hi = guess;
+                    f_hi = fg;
+                }
+            }
+            if (lo == 0.0)
+                lim_lo = chain(m, s, 0.0, &cx, &trial, &f_lo);
+            if (!lim_lo) {
+                double v = solve_speed(m, s, &cx, lo, f_lo, hi,
+                                       f_hi > 0.0 ? f_hi : 1e-300, &trial);
+                double fv;
+                chain(m, s, v, &cx, out, &fv);
+                lim = 0;
+            } else {
+                /* cannot even stand still (too steep, or the battery cannot
+                 * feed the auxiliaries): held at zero, reported as a stall */
+                *out = trial;
+                lim = lim_lo | LIM_STALL;
+            }
+        }
+    }
+    out->speed_target_mps = v_target_mps;
+    if (ob)
+        out->flags |= LEV_F_MAP_OUTSIDE;
+
+    unsigned flags = out->flags;
+    if (first_lim & LIM_TORQUE)
+        flags |= LEV_F_TORQUE_LIMIT;
+    if ((first_lim | lim) & LIM_BATTERY)
+        flags |= LEV_F_BATT_LIMIT;
+    if (first_lim & LIM_SPEED)
+        flags |= LEV_F_SPEED_LIMIT;
+    if (lim & LIM_STALL || first_lim & LIM_STALL)
+        flags |= LEV_F_STALL;
+    if (v_target_mps - out->speed_mps > 1e-6)
+        flags |= LEV_F_TRACE_MISS;
+    if (s->derated)
+        flags |= LEV_F_DERATED;
+
+    /* thermal derate: time at the torque limit (traction or braking) fills
+     * a budget of derate_after_s; time below it empties the budget at
+     * derate_recovery per second; while derated, running at the rated
+     * limit neither fills nor empties it. */
+    /* the first call is the initial operating point: no time passes */
+    double span = s->started ? dt_s : 0.0;
+    if (p->derate == LEV_DERATE_TIMER && s->started) {
+        double t_lim = fabs(out->torque_peak_Nm);
+        int at_limit = t_lim > 0.0 &&
+                       fabs(out->torque_motor_Nm) >= t_lim * (1.0 - 1e-6);
+        if (at_limit && !s->derated)
+            s->peak_timer_s += dt_s;
+        else if (!at_limit)
+            s->peak_timer_s -= p->derate_recovery * dt_s;
+        if (s->peak_timer_s < 0.0)
+            s->peak_timer_s = 0.0;
+        if (!s->derated && s->peak_timer_s >= p->derate_after_s - 1e-9)
+            s->derated = 1;
+        else if (s->derated && s->peak_timer_s <= 0.0)
+            s->derated = 0;
+    }
+    out->peak_timer_s = s->peak_timer_s;
+
+    /* Coulomb counting */
+    s->soc -= out->current_A * span * m->inv_capacity_As;
+    out->soc = s->soc;
+    s->speed_mps = out->speed_mps;
+    s->ratio_prev = out->ratio_gearbox;
+    s->started = 1;
+    int status = LEV_OK;
+    if (s->soc <= p->soc_min) {
+        flags |= LEV_F_DEPLETED;
+        status = LEV_E_DEPLETED;
+    }
+    out->flags = flags;
+    return status;
+}

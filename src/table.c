@@ -1,0 +1,102 @@
+/* One- and two-dimensional lookup tables: checks and interpolation. */
+#include "internal.h"
+
+#include <math.h>
+#include <stdio.h>
+
+int lev_axis_index(const double *axis, int n, double x)
+{
+    int lo = 0, hi = n - 1; /* invariant: axis[lo] <= x < axis[hi] */
+    if (x <= axis[0])
+        return 0;
+    if (x >= axis[n - 1])
+        return n - 2;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) >> 1;
+        if (axis[mid] <= x)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+static int check_axis(const double *a, int n, int max, const char *name,
+                      const char *axis, lev_error *err)
+{
+    char field[96];
+    snprintf(field, sizeof field, "%s%s%s", name, *axis ? "." : "", axis);
+    if (n < 2 || n > max)
+        return lev_fail(err, LEV_E_INVALID, "", 0, field,
+                        "axis needs 2 to %d points, has %d", max, n);
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(a[i]))
+            return lev_fail(err, LEV_E_INVALID, "", 0, field,
+                            "point %d is not a finite number", i + 1);
+        if (i > 0 && !(a[i] > a[i - 1]))
+            return lev_fail(err, LEV_E_INVALID, "", 0, field,
+                            "axis must be strictly increasing: point %d "
+                            "(%g) is not above point %d (%g)",
+                            i + 1, a[i], i, a[i - 1]);
+    }
+    return LEV_OK;
+}
+
+int lev_table1_check(const lev_table1 *t, const char *name, lev_error *err)
+{
+    int st = check_axis(t->x, t->n, LEV_TABLE1_MAX, name, "x", err);
+    if (st)
+        return st;
+    for (int i = 0; i < t->n; i++)
+        if (!isfinite(t->y[i]))
+            return lev_fail(err, LEV_E_INVALID, "", 0, name,
+                            "value %d is not a finite number", i + 1);
+    return LEV_OK;
+}
+
+int lev_table2_check(const lev_table2 *t, const char *name, lev_error *err)
+{
+    int st = check_axis(t->x, t->nx, LEV_TABLE2_MAX, name, "x", err);
+    if (!st)
+        st = check_axis(t->y, t->ny, LEV_TABLE2_MAX, name, "y", err);
+    if (st)
+        return st;
+    for (int i = 0; i < t->nx * t->ny; i++)
+        if (!isfinite(t->z[i]))
+            return lev_fail(err, LEV_E_INVALID, "", 0, name,
+                            "value at row %d, column %d is not a finite "
+                            "number", i / t->ny + 1, i % t->ny + 1);
+    return LEV_OK;
+}
+
+double lev_table1_eval(const lev_table1 *t, double x, int *outside)
+{
+    int out = x < t->x[0] || x > t->x[t->n - 1];
+    if (outside)
+        *outside = out;
+    if (x <= t->x[0])
+        return t->y[0];
+    if (x >= t->x[t->n - 1])
+        return t->y[t->n - 1];
+    int i = lev_axis_index(t->x, t->n, x);
+    double f = (x - t->x[i]) / (t->x[i + 1] - t->x[i]);
+    return t->y[i] + f * (t->y[i + 1] - t->y[i]);
+}
+
+double lev_table2_eval(const lev_table2 *t, double x, double y, int *outside)
+{
+    int out = x < t->x[0] || x > t->x[t->nx - 1] || y < t->y[0] ||
+              y > t->y[t->ny - 1];
+    if (outside)
+        *outside = out;
+    double xc = fmin(fmax(x, t->x[0]), t->x[t->nx - 1]);
+    double yc = fmin(fmax(y, t->y[0]), t->y[t->ny - 1]);
+    int i = lev_axis_index(t->x, t->nx, xc);
+    int j = lev_axis_index(t->y, t->ny, yc);
+    double fx = (xc - t->x[i]) / (t->x[i + 1] - t->x[i]);
+    double fy = (yc - t->y[j]) / (t->y[j + 1] - t->y[j]);
+    const double *r0 = t->z + i * t->ny, *r1 = r0 + t->ny;
+    double a = r0[j] + fy * (r0[j + 1] - r0[j]);
+    double b = r1[j] + fy * (r1[j + 1] - r1[j]);
+    return a + fx * (b - a);
+}

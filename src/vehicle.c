@@ -1,0 +1,385 @@
+/* The default vehicle (the thesis quadricycle), its presets, the physical
+ * checks of a parameter set, and the builders of the default maps.
+ *
+ * Where each number comes from is stated beside it; docs/model.md explains
+ * the maps the thesis does not publish (motor efficiency, CVT schedule,
+ * battery OCV/R shapes). */
+#include "internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+#define RPM_TO_RADPS (PI / 30.0)
+
+/* ---- default loss model of the motor (docs/model.md, "Motor") --------
+ * P_loss = kc*T^2 + kh*w + ke*w^2 + p0 + kp*|T w|
+ * copper (kc), hysteresis (kh), eddy current and windage (ke), a constant
+ * (p0: bearings, sensors) and stray-load/PWM losses proportional to the
+ * converted power (kp).  Values for the 12 kW / 37 N m reference motor;
+ * they put the best efficiency at 0.90 and the low-speed peak-torque corner
+ * near 0.85, the range of table 3.2 (0.3 to 0.9). */
+#define LOSS_KC_W_PER_NM2 1.2
+#define LOSS_KH_W_S 0.10
+#define LOSS_KE_W_S2 3.0e-4
+#define LOSS_P0_W 12.0
+#define LOSS_KP 0.055
+#define EFF_FLOOR 0.30 /* lowest value of table 3.2, used near zero load */
+#define REF_PEAK_POWER_W 12000.0
+
+/* ---- default lead-acid shapes (docs/model.md, "Battery") ------------
+ * OCV of one 12 V unit vs SOC, normalised to 1 at SOC 1: nearly linear in
+ * the acid concentration from 20 % to 100 %, with the knee of acid
+ * depletion below; 10 V at SOC 0 gives the 60 V pack floor of table 3.2.
+ * Resistance normalised to R(1) = 1 (4.5 mOhm per unit, table 2.1): a
+ * shallow minimum near 80 % SOC and a steep rise when empty, spanning the
+ * 26 to 42 mOhm pack range of table 3.2. */
+static const double SOC_NODES[11] = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5,
+                                     0.6, 0.7, 0.8, 0.9, 1.0};
+static const double OCV_UNIT_V[11] = {10.00, 10.85, 11.12, 11.28,
+                                      11.42, 11.54, 11.64, 11.74,
+                                      11.83, 11.92, 12.00};
+static const double R_PACK_MOHM[11] = {42.0, 38.5, 35.0, 32.0, 29.8, 28.2,
+                                       27.0, 26.3, 26.0, 26.4, 27.0};
+
+static double motor_loss_W(double torque_Nm, double omega_radps, double scale)
+{
+    /* Scaling to another rating keeps the efficiency at the same fraction
+     * of torque and speed: losses scale with power for torque-scaled
+     * machines at equal speed range. */
+    double t = torque_Nm / scale;
+    return scale * (LOSS_KC_W_PER_NM2 * t * t + LOSS_KH_W_S * omega_radps +
+                    LOSS_KE_W_S2 * omega_radps * omega_radps + LOSS_P0_W) +
+           LOSS_KP * fabs(torque_Nm * omega_radps);
+}
+
+void lev_build_motor_curve(lev_vehicle *v)
+{
+    lev_table1 *c = &v->motor_peak_torque;
+    double t_peak = v->motor_peak_torque_Nm;
+    double w_max = v->motor_max_speed_radps;
+    double w_base = v->motor_peak_power_W / t_peak;
+    if (w_base > w_max)
+        w_base = w_max;
+    /* 0 and the base speed, then 30 points of the constant-power branch. */
+    int n = 0;
+    c->x[n] = 0.0;
+    c->y[n++] = t_peak;
+    c->x[n] = w_base;
+    c->y[n++] = t_peak;
+    const int branch = 30;
+    for (int k = 1; k <= branch && w_base < w_max; k++) {
+        double w = w_base + (w_max - w_base) * k / branch;
+        c->x[n] = w;
+        c->y[n++] = v->motor_peak_power_W / w;
+    }
+    c->n = n;
+}
+
+void lev_build_motor_eff_map(lev_vehicle *v)
+{
+    lev_table2 *m = &v->motor_eff;
+    double scale = v->motor_peak_power_W / REF_PEAK_POWER_W;
+    double t_top = ceil(v->motor_peak_torque_Nm * 1.1);
+    double w_top = v->motor_max_speed_radps;
+    const int nt = 33, nw = 20; /* torque -t_top..t_top, speed 0..w_top */
+    m->nx = nt;
+    m->ny = nw;
+    for (int i = 0; i < nt; i++)
+        m->x[i] = -t_top + 2.0 * t_top * i / (nt - 1);
+    for (int j = 0; j < nw; j++)
+        m->y[j] = w_top * j / (nw - 1);
+    for (int i = 0; i < nt; i++) {
+        for (int j = 0; j < nw; j++) {
+            double t = m->x[i], w = m->y[j];
+            double p = fabs(t * w), eta = EFF_FLOOR;
+            if (p > 0.0) {
+                double loss = motor_loss_W(t, w, scale);
+                eta = t > 0.0 ? p / (p + loss) : (p - loss) / p;
+            }
+            m->z[i * nw + j] = eta < EFF_FLOOR ? EFF_FLOOR : eta;
+        }
+    }
+}
+
+void lev_build_cvt_map(lev_vehicle *v)
+{
+    /* Ratio schedule of a CVT controlled for motor speed: the target motor
+     * speed rises with the power demand, from W_LO at no load to W_HI at
+     * the motor's peak power; the ratio is target / omega_fd clamped to the
+     * ratio range.  Values chosen so that the quadricycle on ECE-15 runs at
+     * a mean ratio near 3.4 and below 5000 rpm (thesis section 3.3.1). */
+    const double W_LO = 3200.0 * RPM_TO_RADPS, W_HI = 4500.0 * RPM_TO_RADPS;
+    lev_table2 *m = &v->cvt_map;
+    const int nw = 20, np = 25;
+    double p_top = v->motor_peak_power_W;
+    /* speed axis up to the final-drive speed at the governed top speed
+     * (+20 %), or at 60 km/h when there is no governor */
+    double v_top = v->max_speed_mps > 0.0 ? v->max_speed_mps : 60.0 / 3.6;
+    double w_top = 1.2 * v_top / v->rolling_radius_m * v->final_drive_ratio;
+    m->nx = nw;
+    m->ny = np;
+    for (int i = 0; i < nw; i++)
+        m->x[i] = w_top * i / (nw - 1);
+    for (int j = 0; j < np; j++)
+        m->y[j] = -p_top + 2.0 * p_top * j / (np - 1);
+    for (int i = 0; i < nw; i++) {
+        for (int j = 0; j < np; j++) {
+            double frac = fmin(fabs(m->y[j]) / p_top, 1.0);
+            double target = W_LO + (W_HI - W_LO) * frac;
+            double r = m->x[i] > 0.0 ? target / m->x[i] : v->ratio_max;
+            r = fmin(fmax(r, v->ratio_min), v->ratio_max);
+            m->z[i * np + j] = r;
+        }
+    }
+}
+
+void lev_build_battery_tables(lev_vehicle *v, int units, double unit_ocv_V,
+                              double unit_r_ohm)
+{
+    v->battery_ocv.n = 11;
+    v->battery_r.n = 11;
+    for (int i = 0; i < 11; i++) {
+        v->battery_ocv.x[i] = SOC_NODES[i];
+        v->battery_r.x[i] = SOC_NODES[i];
+        v->battery_ocv.y[i] = units * unit_ocv_V * (OCV_UNIT_V[i] / 12.0);
+        v->battery_r.y[i] = units * unit_r_ohm * (R_PACK_MOHM[i] / 27.0);
+    }
+}
+
+void lev_vehicle_default(lev_vehicle *v)
+{
+    memset(v, 0, sizeof *v);
+    snprintf(v->name, sizeof v->name, "quadricycle");
+
+    /* table 3.2 and section 3.2 */
+    v->mass_kg = 898.0;             /* 650 + 10 + 6*28 + 70 (section 3.2)  */
+    v->apparent_mass_coef = 1.05;   /* C_at, table 3.2                     */
+    v->driving_axle_share = 0.54;   /* table 3.1                           */
+    v->rolling_coef = 0.006;        /* calibrated, section 4.3             */
+    v->rolling_radius_m = 0.257;    /* 125/80R13 at 97 %, section 3.2      */
+    v->frontal_area_m2 = 2.14;      /* section 3.2                         */
+    v->drag_coef = 0.65;            /* Twizy value, section 3.2            */
+    v->max_speed_mps = 50.0 / 3.6;  /* V_max, table 3.1                    */
+    v->air_density_kgpm3 = 1.25;    /* table 3.2                           */
+    v->gravity_mps2 = 9.81;         /* table 3.2                           */
+    v->grade_rad = 0.0;             /* slope 0 deg, table 3.2              */
+
+    v->final_drive_ratio = 3.6;     /* section 3.2                         */
+    v->final_drive_eff = 0.97;      /* section 3.2                         */
+    v->gearbox = LEV_GEARBOX_CVT;
+    v->ratio_min = 2.0;             /* section 2.2.1                       */
+    v->ratio_max = 4.5;
+    v->ratio_count = 13;            /* 2, 4.5 and 11 between               */
+    /* gearbox efficiency 0.98 at the lowest ratio to 0.97 at the highest
+     * (table 3.2): like a manual gearbox, whose higher gears lose less. */
+    v->gearbox_eff.n = 2;
+    v->gearbox_eff.x[0] = 2.0;
+    v->gearbox_eff.y[0] = 0.98;
+    v->gearbox_eff.x[1] = 4.5;
+    v->gearbox_eff.y[1] = 0.97;
+
+    v->motor_peak_power_W = 12000.0;  /* table 3.1                         */
+    v->motor_rated_power_W = 6300.0;  /* table 3.1                         */
+    v->motor_peak_torque_Nm = 37.0;   /* table 3.2                         */
+    /* 9000 rpm: above the 8360 rpm that tau_g = 4.5 imposes at the governed
+     * 50 km/h, so the governor, not the motor, sets the top speed. */
+    v->motor_max_speed_radps = 9000.0 * RPM_TO_RADPS;
+    v->derate = LEV_DERATE_TIMER;
+    v->derate_after_s = 10.0;         /* section 2.3.3                     */
+    v->derate_recovery = 1.0;         /* docs/model.md                     */
+
+    v->inverter_eff = 0.95;           /* table 3.2                         */
+    v->aux_power_W = 200.0;           /* calibrated, section 4.3           */
+
+    v->capacity_Ah = 140.0;           /* table 2.1                         */
+    v->soc_min = 0.0;
+    v->soc_max = 1.0;
+
+    lev_build_cvt_map(v);
+    lev_build_motor_curve(v);
+    lev_build_motor_eff_map(v);
+    lev_build_battery_tables(v, 6, 12.0, 0.0045); /* table 2.1 */
+}
+
+static const char *const PRESETS[] = {"quadricycle", "quadricycle-initial",
+                                      NULL};
+
+const char *const *lev_vehicle_preset_names(void) { return PRESETS; }
+
+int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err)
+{
+    if (!name || strcmp(name, "quadricycle") == 0) {
+        lev_vehicle_default(v);
+        return LEV_OK;
+    }
+    if (strcmp(name, "quadricycle-initial") == 0) {
+        lev_vehicle_default(v);
+        snprintf(v->name, sizeof v->name, "quadricycle-initial");
+        v->rolling_coef = 0.002; /* first estimate, table 3.2 */
+        v->aux_power_W = 130.0;  /* headlights, section 3.2   */
+        return LEV_OK;
+    }
+    return lev_fail(err, LEV_E_UNKNOWN, "", 0, "vehicle",
+                    "unknown vehicle preset '%s' (presets: quadricycle, "
+                    "quadricycle-initial; or give a vehicle file path)",
+                    name);
+}
+
+/* ---- physical checks -------------------------------------------------- */
+
+typedef struct {
+    const char *file;
+    lev_error *err;
+    int status;
+} checker;
+
+static int bad(checker *c, const char *field, const char *fmt, double val)
+{
+    if (c->status)
+        return c->status;
+    char text[160];
+    snprintf(text, sizeof text, fmt, val);
+    c->status = lev_fail(c->err, LEV_E_INVALID, c->file, 0, field, "%s", text);
+    return c->status;
+}
+
+static void positive(checker *c, const char *field, double x)
+{
+    if (!(isfinite(x) && x > 0.0))
+        bad(c, field, "must be a finite number above 0, is %g", x);
+}
+
+static void nonneg(checker *c, const char *field, double x)
+{
+    if (!(isfinite(x) && x >= 0.0))
+        bad(c, field, "must be a finite number >= 0, is %g", x);
+}
+
+static void fraction(checker *c, const char *field, double x)
+{
+    if (!(isfinite(x) && x > 0.0 && x <= 1.0))
+        bad(c, field, "must be above 0 and at most 1, is %g", x);
+}
+
+static void table_range(checker *c, const char *field, const double *z, int n,
+                        double lo, double hi, const char *what)
+{
+    for (int i = 0; i < n && !c->status; i++) {
+        if (!(z[i] >= lo && z[i] <= hi)) {
+            char fmt[160];
+            snprintf(fmt, sizeof fmt, "value %d is %%g; %s", i + 1, what);
+            bad(c, field, fmt, z[i]);
+        }
+    }
+}
+
+int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
+{
+    checker c = {file ? file : "", err, LEV_OK};
+    positive(&c, "vehicle.mass_kg", v->mass_kg);
+    if (!(isfinite(v->apparent_mass_coef) && v->apparent_mass_coef >= 1.0 &&
+          v->apparent_mass_coef < 3.0))
+        bad(&c, "vehicle.apparent_mass_coef",
+            "must be from 1 to 3 (apparent mass over mass), is %g",
+            v->apparent_mass_coef);
+    nonneg(&c, "vehicle.wheel_inertia_kgm2", v->wheel_inertia_kgm2);
+    nonneg(&c, "motor.inertia_kgm2", v->motor_inertia_kgm2);
+    fraction(&c, "vehicle.driving_axle_share", v->driving_axle_share);
+    nonneg(&c, "vehicle.rolling_coef", v->rolling_coef);
+    if (v->rolling_coef > 0.1)
+        bad(&c, "vehicle.rolling_coef",
+            "%g is not a rolling coefficient (tyres: 0.002 to 0.03)",
+            v->rolling_coef);
+    positive(&c, "vehicle.rolling_radius_m", v->rolling_radius_m);
+    if (v->rolling_radius_m > 2.0)
+        bad(&c, "vehicle.rolling_radius_m",
+            "%g m is not a wheel radius (give metres)", v->rolling_radius_m);
+    nonneg(&c, "vehicle.frontal_area_m2", v->frontal_area_m2);
+    nonneg(&c, "vehicle.drag_coef", v->drag_coef);
+    if (!isfinite(v->max_speed_mps) || v->max_speed_mps < 0.0)
+        bad(&c, "vehicle.max_speed_kmh", "must be >= 0 (0: no governor), "
+            "is %g m/s", v->max_speed_mps);
+    positive(&c, "environment.air_density_kgpm3", v->air_density_kgpm3);
+    positive(&c, "environment.gravity_mps2", v->gravity_mps2);
+    if (!(isfinite(v->grade_rad) && fabs(v->grade_rad) < 0.8))
+        bad(&c, "environment.grade_pct", "slope %g rad is beyond +-0.8 rad",
+            v->grade_rad);
+
+    positive(&c, "driveline.final_drive_ratio", v->final_drive_ratio);
+    fraction(&c, "driveline.final_drive_eff", v->final_drive_eff);
+    positive(&c, "gearbox.ratio_min", v->ratio_min);
+    if (v->gearbox != LEV_GEARBOX_CVT && v->gearbox != LEV_GEARBOX_FIXED)
+        bad(&c, "gearbox.type", "unknown gearbox kind %g", v->gearbox);
+    if (v->gearbox == LEV_GEARBOX_CVT) {
+        if (!(isfinite(v->ratio_max) && v->ratio_max > v->ratio_min))
+            bad(&c, "gearbox.ratio_max", "must be above ratio_min, is %g",
+                v->ratio_max);
+        if (v->ratio_count < 2 || v->ratio_count > LEV_GEARS_MAX)
+            bad(&c, "gearbox.ratio_count", "must be 2 to 256, is %g",
+                v->ratio_count);
+        if (!c.status &&
+            lev_table2_check(&v->cvt_map, "gearbox.map_ratio", err))
+            c.status = LEV_E_INVALID;
+        table_range(&c, "gearbox.map_ratio", v->cvt_map.z,
+                    v->cvt_map.nx * v->cvt_map.ny, 0.05, 100.0,
+                    "ratios must be from 0.05 to 100");
+    }
+    if (!c.status && v->gearbox_eff.n == 1) {
+        /* a one-point table is a constant */
+    } else if (!c.status &&
+               lev_table1_check(&v->gearbox_eff, "gearbox.eff", err)) {
+        c.status = LEV_E_INVALID;
+    }
+    table_range(&c, "gearbox.eff", v->gearbox_eff.y, v->gearbox_eff.n, 1e-6,
+                1.0, "an efficiency must be above 0 and at most 1");
+
+    positive(&c, "motor.peak_power_W", v->motor_peak_power_W);
+    positive(&c, "motor.rated_power_W", v->motor_rated_power_W);
+    if (!c.status && v->motor_rated_power_W > v->motor_peak_power_W)
+        bad(&c, "motor.rated_power_W",
+            "rated power %g W is above the peak power", v->motor_rated_power_W);
+    positive(&c, "motor.peak_torque_Nm", v->motor_peak_torque_Nm);
+    positive(&c, "motor.max_speed_rpm", v->motor_max_speed_radps);
+    if (!c.status &&
+        lev_table1_check(&v->motor_peak_torque, "motor.torque_peak_Nm", err))
+        c.status = LEV_E_INVALID;
+    table_range(&c, "motor.torque_peak_Nm", v->motor_peak_torque.y,
+                v->motor_peak_torque.n, 0.0, 1e6,
+                "peak torque must be >= 0 (the curve is symmetric)");
+    if (!c.status && lev_table2_check(&v->motor_eff, "motor.eff", err))
+        c.status = LEV_E_INVALID;
+    table_range(&c, "motor.eff", v->motor_eff.z,
+                v->motor_eff.nx * v->motor_eff.ny, 1e-6, 1.0,
+                "an efficiency must be above 0 and at most 1");
+    if (v->derate != LEV_DERATE_TIMER && v->derate != LEV_DERATE_NONE)
+        bad(&c, "motor.derate", "unknown derate kind %g", v->derate);
+    positive(&c, "motor.derate_after_s", v->derate_after_s);
+    nonneg(&c, "motor.derate_recovery", v->derate_recovery);
+
+    fraction(&c, "inverter.eff", v->inverter_eff);
+    nonneg(&c, "aux.power_W", v->aux_power_W);
+
+    positive(&c, "battery.capacity_Ah", v->capacity_Ah);
+    if (!c.status && lev_table1_check(&v->battery_ocv, "battery.ocv_V", err))
+        c.status = LEV_E_INVALID;
+    table_range(&c, "battery.ocv_V", v->battery_ocv.y, v->battery_ocv.n, 1e-3,
+                1e5, "an open-circuit voltage must be above 0");
+    if (!c.status && lev_table1_check(&v->battery_r, "battery.r_ohm", err))
+        c.status = LEV_E_INVALID;
+    table_range(&c, "battery.r_ohm", v->battery_r.y, v->battery_r.n, 1e-9,
+                1e3, "a resistance must be above 0");
+    if (!(isfinite(v->soc_min) && isfinite(v->soc_max) && v->soc_min >= 0.0 &&
+          v->soc_max <= 1.0 && v->soc_min < v->soc_max))
+        bad(&c, "battery.soc_min",
+            "need 0 <= soc_min < soc_max <= 1 (soc_min is %g)", v->soc_min);
+
+    if (c.status && err && file && *file && !err->file[0]) {
+        /* table checks do not know the file; add it */
+        lev_error copy = *err;
+        lev_fail(err, c.status, file, 0, copy.field, "%s",
+                 copy.message + (copy.field[0] ? strlen(copy.field) + 2 : 0));
+    }
+    return c.status;
+}

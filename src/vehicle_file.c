@@ -1,0 +1,2386 @@
+/* Vehicle files (a strict TOML subset), "section.key=value" overrides, the
+ * writer that gives a vehicle back as a file, and the 2-D map CSV layout.
+ *
+ * Units are converted here, at the edge: the file speaks km/h, rpm, percent
+ * and millimetres where a user would, lev_vehicle holds SI.  Every error
+ * names the file, the line and the key (docs/vehicle-file.md). */
+#include "internal.h"
+#include "map_csv.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+/* the same expressions as vehicle.c, so that a file giving the thesis values
+ * reproduces the default bit for bit */
+#define RPM_TO_RADPS (PI / 30.0)
+#define KMH_PER_MPS 3.6
+#define DEG_TO_RAD (PI / 180.0)
+
+/* Battery unit of the thesis (table 2.1, 6-EVF-120): used for the values a
+ * file leaves out when it derives the mass or the battery tables. */
+#define BASE_UNITS 6
+#define BASE_UNIT_OCV_V 12.0
+#define BASE_UNIT_R_OHM 0.0045
+#define BASE_UNIT_MASS_KG 28.0
+/* rolling radius over free radius (section 3.2) */
+#define BASE_TYRE_FACTOR 0.97
+
+#define MAX_STR 256
+#define MAX_CELLS (LEV_TABLE2_MAX * LEV_TABLE2_MAX)
+
+/* ------------------------------------------------------------------ */
+/* Keys                                                                 */
+/* ------------------------------------------------------------------ */
+
+enum section {
+    S_VEHICLE, S_ENVIRONMENT, S_DRIVELINE, S_GEARBOX, S_MOTOR, S_INVERTER,
+    S_AUX, S_BATTERY, S_COUNT
+};
+
+static const char *const SECTION_NAMES[S_COUNT] = {
+    "vehicle", "environment", "driveline", "gearbox",
+    "motor",   "inverter",    "aux",       "battery"};
+
+enum key_id {
+    /* [vehicle] */
+    K_NAME, K_MASS, K_MASS_BODY, K_MASS_PT, K_MASS_DRIVER, K_CAT,
+    K_WHEEL_INERTIA, K_AXLE_SHARE, K_ROLL, K_RD, K_TYRE, K_TYRE_FACTOR,
+    K_AREA, K_WIDTH, K_HEIGHT, K_CLEARANCE, K_TYRE_WIDTH, K_CX, K_VMAX_KMH,
+    K_VMAX_MPS, K_LENGTH,
+    /* [environment] */
+    K_RHO, K_G, K_GRADE_PCT, K_GRADE_DEG, K_GRADE_RAD,
+    /* [driveline] */
+    K_FD_RATIO, K_FD_EFF,
+    /* [gearbox] */
+    K_GB_TYPE, K_GB_RATIO, K_GB_RMIN, K_GB_RMAX, K_GB_COUNT, K_MAP_SPEED,
+    K_MAP_POWER, K_MAP_RATIO, K_MAP_FILE, K_GB_EFF_RATIO, K_GB_EFF,
+    /* [motor] */
+    K_M_PEAK_P, K_M_RATED_P, K_M_PEAK_T, K_M_MAX_RPM, K_M_MAX_RADPS,
+    K_M_INERTIA, K_M_CURVE_W, K_M_CURVE_T, K_M_EFF_T, K_M_EFF_W, K_M_EFF,
+    K_M_EFF_FILE, K_M_DERATE, K_M_DERATE_AFTER, K_M_DERATE_REC,
+    /* [inverter], [aux] */
+    K_INV_EFF, K_AUX_P,
+    /* [battery] */
+    K_CAP, K_UNITS, K_UNIT_OCV, K_UNIT_R, K_UNIT_MASS, K_SOC_OCV, K_OCV,
+    K_SOC_R, K_R, K_SOC_MIN, K_SOC_MAX,
+    K_COUNT
+};
+
+enum value_type { T_NUM, T_INT, T_STR, T_ARR1, T_ARR2 };
+
+enum action {
+    A_FIELD,   /* double at off, after conv                       */
+    A_INT,     /* int at off                                      */
+    A_LOCAL,   /* an input only: kept in ctx->num, used at finish */
+    A_NAME, A_GEARBOX, A_DERATE, A_TYRE,
+    A_T1X, A_T1Y,           /* axis / values of 1-D table `tab`   */
+    A_T2X, A_T2Y, A_T2Z,    /* axes / values of 2-D table `tab`   */
+    A_T2FILE                /* 2-D table `tab` from a CSV file    */
+};
+
+enum conversion { C_NONE, C_KMH, C_RPM, C_PCT, C_DEG };
+
+enum table1 { T1_GEAR_EFF, T1_MOTOR_PEAK, T1_OCV, T1_R, T1_COUNT };
+enum table2 { T2_CVT, T2_MOTOR_EFF, T2_COUNT };
+
+/* keys of each table: axis, values (1-D); x, y, z, file (2-D) */
+static const int T1_KEYS[T1_COUNT][2] = {
+    {K_GB_EFF_RATIO, K_GB_EFF},
+    {K_M_CURVE_W, K_M_CURVE_T},
+    {K_SOC_OCV, K_OCV},
+    {K_SOC_R, K_R}};
+static const int T2_KEYS[T2_COUNT][4] = {
+    {K_MAP_SPEED, K_MAP_POWER, K_MAP_RATIO, K_MAP_FILE},
+    {K_M_EFF_T, K_M_EFF_W, K_M_EFF, K_M_EFF_FILE}};
+
+/* range flags: the value must lie in lo..hi, ends open or closed */
+#define R_LO 1u
+#define R_LO_OPEN 2u
+#define R_HI 4u
+#define R_HI_OPEN 8u
+#define R_AXIS 16u /* strictly increasing */
+
+typedef struct key_spec {
+    unsigned char sect, type, act, conv, tab;
+    const char *key;
+    size_t off;
+    double lo, hi;
+    unsigned flags;
+} key_spec;
+
+#define OFF(f) offsetof(lev_vehicle, f)
+#define ANY 0.0, 0.0, 0u
+#define GT0 0.0, 0.0, R_LO | R_LO_OPEN
+#define GE0 0.0, 0.0, R_LO
+#define FRAC 0.0, 1.0, R_LO | R_LO_OPEN | R_HI
+#define UNIT 0.0, 1.0, R_LO | R_HI
+
+static const key_spec KEYS[K_COUNT] = {
+    [K_NAME] = {S_VEHICLE, T_STR, A_NAME, C_NONE, 0, "name", 0, ANY},
+    [K_MASS] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "mass_kg", OFF(mass_kg), GT0},
+    [K_MASS_BODY] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "mass_bodywork_kg", 0, GT0},
+    [K_MASS_PT] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "mass_powertrain_kg", 0, GE0},
+    [K_MASS_DRIVER] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "mass_driver_kg", 0, GE0},
+    [K_CAT] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "apparent_mass_coef",
+               OFF(apparent_mass_coef), 1.0, 3.0, R_LO | R_HI | R_HI_OPEN},
+    [K_WHEEL_INERTIA] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "wheel_inertia_kgm2",
+                         OFF(wheel_inertia_kgm2), GE0},
+    [K_AXLE_SHARE] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "driving_axle_share",
+                      OFF(driving_axle_share), FRAC},
+    [K_ROLL] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "rolling_coef",
+                OFF(rolling_coef), 0.0, 0.1, R_LO | R_HI},
+    [K_RD] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "rolling_radius_m",
+              OFF(rolling_radius_m), 0.0, 2.0, R_LO | R_LO_OPEN | R_HI},
+    [K_TYRE] = {S_VEHICLE, T_STR, A_TYRE, C_NONE, 0, "tyre", 0, ANY},
+    [K_TYRE_FACTOR] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "tyre_radius_factor", 0, FRAC},
+    [K_AREA] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "frontal_area_m2",
+                OFF(frontal_area_m2), GE0},
+    [K_WIDTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "width_mm", 0, GT0},
+    [K_HEIGHT] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "height_mm", 0, GT0},
+    [K_CLEARANCE] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "ground_clearance_mm", 0, GE0},
+    [K_TYRE_WIDTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "tyre_width_mm", 0, GT0},
+    [K_CX] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "drag_coef", OFF(drag_coef),
+              0.0, 3.0, R_LO | R_HI},
+    [K_VMAX_KMH] = {S_VEHICLE, T_NUM, A_FIELD, C_KMH, 0, "max_speed_kmh",
+                    OFF(max_speed_mps), GE0},
+    [K_VMAX_MPS] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "max_speed_mps",
+                    OFF(max_speed_mps), GE0},
+    [K_LENGTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "length_mm", 0, GT0},
+
+    [K_RHO] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "air_density_kgpm3",
+               OFF(air_density_kgpm3), GT0},
+    [K_G] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "gravity_mps2",
+             OFF(gravity_mps2), GT0},
+    [K_GRADE_PCT] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_PCT, 0, "grade_pct",
+                     OFF(grade_rad), -100.0, 100.0, R_LO | R_HI},
+    [K_GRADE_DEG] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_DEG, 0, "grade_deg",
+                     OFF(grade_rad), -45.0, 45.0, R_LO | R_HI},
+    [K_GRADE_RAD] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "grade_rad",
+                     OFF(grade_rad), -0.8, 0.8,
+                     R_LO | R_LO_OPEN | R_HI | R_HI_OPEN},
+
+    [K_FD_RATIO] = {S_DRIVELINE, T_NUM, A_FIELD, C_NONE, 0, "final_drive_ratio",
+                    OFF(final_drive_ratio), GT0},
+    [K_FD_EFF] = {S_DRIVELINE, T_NUM, A_FIELD, C_NONE, 0, "final_drive_eff",
+                  OFF(final_drive_eff), FRAC},
+
+    [K_GB_TYPE] = {S_GEARBOX, T_STR, A_GEARBOX, C_NONE, 0, "type", 0, ANY},
+    [K_GB_RATIO] = {S_GEARBOX, T_NUM, A_LOCAL, C_NONE, 0, "ratio", 0, GT0},
+    [K_GB_RMIN] = {S_GEARBOX, T_NUM, A_FIELD, C_NONE, 0, "ratio_min", OFF(ratio_min), GT0},
+    [K_GB_RMAX] = {S_GEARBOX, T_NUM, A_FIELD, C_NONE, 0, "ratio_max", OFF(ratio_max), GT0},
+    [K_GB_COUNT] = {S_GEARBOX, T_INT, A_INT, C_NONE, 0, "ratio_count",
+                    OFF(ratio_count), 1.0, 1000.0, R_LO | R_HI},
+    [K_MAP_SPEED] = {S_GEARBOX, T_ARR1, A_T2X, C_NONE, T2_CVT, "map_speed_radps", 0,
+                     0.0, 0.0, R_LO | R_AXIS},
+    [K_MAP_POWER] = {S_GEARBOX, T_ARR1, A_T2Y, C_NONE, T2_CVT, "map_power_W", 0,
+                     0.0, 0.0, R_AXIS},
+    [K_MAP_RATIO] = {S_GEARBOX, T_ARR2, A_T2Z, C_NONE, T2_CVT, "map_ratio", 0,
+                     0.05, 100.0, R_LO | R_HI},
+    [K_MAP_FILE] = {S_GEARBOX, T_STR, A_T2FILE, C_NONE, T2_CVT, "map_file", 0, ANY},
+    [K_GB_EFF_RATIO] = {S_GEARBOX, T_ARR1, A_T1X, C_NONE, T1_GEAR_EFF, "eff_ratio", 0,
+                        0.0, 0.0, R_LO | R_LO_OPEN | R_AXIS},
+    [K_GB_EFF] = {S_GEARBOX, T_ARR1, A_T1Y, C_NONE, T1_GEAR_EFF, "eff", 0, FRAC},
+
+    [K_M_PEAK_P] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "peak_power_W",
+                    OFF(motor_peak_power_W), GT0},
+    [K_M_RATED_P] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "rated_power_W",
+                     OFF(motor_rated_power_W), GT0},
+    [K_M_PEAK_T] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "peak_torque_Nm",
+                    OFF(motor_peak_torque_Nm), GT0},
+    [K_M_MAX_RPM] = {S_MOTOR, T_NUM, A_FIELD, C_RPM, 0, "max_speed_rpm",
+                     OFF(motor_max_speed_radps), GT0},
+    [K_M_MAX_RADPS] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "max_speed_radps",
+                       OFF(motor_max_speed_radps), GT0},
+    [K_M_INERTIA] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "inertia_kgm2",
+                     OFF(motor_inertia_kgm2), GE0},
+    [K_M_CURVE_W] = {S_MOTOR, T_ARR1, A_T1X, C_NONE, T1_MOTOR_PEAK, "torque_speed_radps",
+                     0, 0.0, 0.0, R_LO | R_AXIS},
+    [K_M_CURVE_T] = {S_MOTOR, T_ARR1, A_T1Y, C_NONE, T1_MOTOR_PEAK, "torque_peak_Nm",
+                     0, GE0},
+    [K_M_EFF_T] = {S_MOTOR, T_ARR1, A_T2X, C_NONE, T2_MOTOR_EFF, "eff_torque_Nm", 0,
+                   0.0, 0.0, R_AXIS},
+    [K_M_EFF_W] = {S_MOTOR, T_ARR1, A_T2Y, C_NONE, T2_MOTOR_EFF, "eff_speed_radps", 0,
+                   0.0, 0.0, R_LO | R_AXIS},
+    [K_M_EFF] = {S_MOTOR, T_ARR2, A_T2Z, C_NONE, T2_MOTOR_EFF, "eff", 0, FRAC},
+    [K_M_EFF_FILE] = {S_MOTOR, T_STR, A_T2FILE, C_NONE, T2_MOTOR_EFF, "eff_file", 0, ANY},
+    [K_M_DERATE] = {S_MOTOR, T_STR, A_DERATE, C_NONE, 0, "derate", 0, ANY},
+    [K_M_DERATE_AFTER] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "derate_after_s",
+                          OFF(derate_after_s), GT0},
+    [K_M_DERATE_REC] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "derate_recovery",
+                        OFF(derate_recovery), GE0},
+
+    [K_INV_EFF] = {S_INVERTER, T_NUM, A_FIELD, C_NONE, 0, "eff", OFF(inverter_eff), FRAC},
+    [K_AUX_P] = {S_AUX, T_NUM, A_FIELD, C_NONE, 0, "power_W", OFF(aux_power_W), GE0},
+
+    [K_CAP] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "capacity_Ah", OFF(capacity_Ah), GT0},
+    [K_UNITS] = {S_BATTERY, T_INT, A_LOCAL, C_NONE, 0, "units", 0, 1.0, 1000.0,
+                 R_LO | R_HI},
+    [K_UNIT_OCV] = {S_BATTERY, T_NUM, A_LOCAL, C_NONE, 0, "unit_ocv_V", 0, GT0},
+    [K_UNIT_R] = {S_BATTERY, T_NUM, A_LOCAL, C_NONE, 0, "unit_resistance_ohm", 0, GT0},
+    [K_UNIT_MASS] = {S_BATTERY, T_NUM, A_LOCAL, C_NONE, 0, "unit_mass_kg", 0, GE0},
+    [K_SOC_OCV] = {S_BATTERY, T_ARR1, A_T1X, C_NONE, T1_OCV, "soc_ocv", 0,
+                   0.0, 1.0, R_LO | R_HI | R_AXIS},
+    [K_OCV] = {S_BATTERY, T_ARR1, A_T1Y, C_NONE, T1_OCV, "ocv_V", 0, GT0},
+    [K_SOC_R] = {S_BATTERY, T_ARR1, A_T1X, C_NONE, T1_R, "soc_r", 0,
+                 0.0, 1.0, R_LO | R_HI | R_AXIS},
+    [K_R] = {S_BATTERY, T_ARR1, A_T1Y, C_NONE, T1_R, "r_ohm", 0, GT0},
+    [K_SOC_MIN] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "soc_min", OFF(soc_min),
+                   0.0, 1.0, R_LO | R_HI | R_HI_OPEN},
+    [K_SOC_MAX] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "soc_max", OFF(soc_max), FRAC},
+};
+
+/* ------------------------------------------------------------------ */
+/* Parse state                                                          */
+/* ------------------------------------------------------------------ */
+
+enum value_kind { V_NUM, V_STR, V_BOOL, V_WORD, V_ARR1, V_ARR2 };
+
+/* The value of the statement being read.  Arrays keep the line of every
+ * element so that a range error points at the element. */
+typedef struct value {
+    int kind;
+    double num;
+    char str[MAX_STR];
+    int n;             /* elements of a 1-D array      */
+    int rows, cols;    /* shape of a 2-D array         */
+    double d[MAX_CELLS];
+    int dline[MAX_CELLS];
+    int rline[LEV_TABLE2_MAX];
+    double rowbuf[LEV_TABLE2_MAX];
+    int rowline[LEV_TABLE2_MAX];
+} value;
+
+typedef struct ctx {
+    const char *file;     /* for messages                         */
+    const char *dir;      /* map files are relative to it         */
+    int set_mode;         /* lev_vehicle_set: lines reported as 0 */
+    lev_error *err;
+    const lev_vehicle *base;
+    lev_vehicle_derived *der;
+    lev_vehicle work;     /* the result being built               */
+    lev_vehicle defbase;  /* base when the caller gives none      */
+
+    int given[K_COUNT];
+    int line[K_COUNT];
+    double num[K_COUNT];
+    int section_line[S_COUNT];
+
+    double tyre_w, tyre_aspect, tyre_rim; /* parsed tyre code        */
+    char tyre[MAX_STR];
+
+    /* table parts as given, combined with the current tables at finish */
+    lev_table1 t1[T1_COUNT];
+    int t1_nx[T1_COUNT], t1_ny[T1_COUNT];
+    lev_table2 t2[T2_COUNT];
+    int t2_nx[T2_COUNT], t2_ny[T2_COUNT], t2_rows[T2_COUNT],
+        t2_cols[T2_COUNT], t2_file[T2_COUNT];
+    lev_table2 tmp2;
+
+    /* lexer */
+    const char *p;
+    int lineno;
+    value val;
+} ctx;
+
+/* ------------------------------------------------------------------ */
+/* Errors and notes                                                     */
+/* ------------------------------------------------------------------ */
+
+static void key_field(int key, char *buf, size_t size)
+{
+    snprintf(buf, size, "%s.%s", SECTION_NAMES[KEYS[key].sect], KEYS[key].key);
+}
+
+static int vfail(ctx *c, int status, int line, const char *field,
+                 const char *fmt, va_list ap)
+{
+    char text[400];
+    vsnprintf(text, sizeof text, fmt, ap);
+    return lev_fail(c->err, status, c->file, c->set_mode ? 0 : line, field,
+                    "%s", text);
+}
+
+static int fail_at(ctx *c, int status, int line, const char *field,
+                   const char *fmt, ...) LEV_PRINTF(5, 6);
+static int fail_at(ctx *c, int status, int line, const char *field,
+                   const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    int st = vfail(c, status, line, field, fmt, ap);
+    va_end(ap);
+    return st;
+}
+
+static int failk(ctx *c, int status, int line, int key, const char *fmt, ...)
+    LEV_PRINTF(5, 6);
+static int failk(ctx *c, int status, int line, int key, const char *fmt, ...)
+{
+    char field[96];
+    key_field(key, field, sizeof field);
+    va_list ap;
+    va_start(ap, fmt);
+    int st = vfail(c, status, line, field, fmt, ap);
+    va_end(ap);
+    return st;
+}
+
+static void note(ctx *c, const char *fmt, ...) LEV_PRINTF(2, 3);
+static void note(ctx *c, const char *fmt, ...)
+{
+    char *notes = c->der->notes;
+    size_t size = sizeof c->der->notes, used = strlen(notes);
+    if (used + 1 >= size)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(notes + used, size - used, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        return;
+    used += (size_t)n;
+    if (used + 1 < size) {
+        notes[used] = '\n';
+        notes[used + 1] = '\0';
+    } else {
+        notes[size - 1] = '\0';
+    }
+}
+
+/* ------------------------------------------------------------------ */
+/* Small text helpers                                                   */
+/* ------------------------------------------------------------------ */
+
+static int is_bare(char ch)
+{
+    unsigned char u = (unsigned char)ch;
+    return isalnum(u) || ch == '_' || ch == '-';
+}
+
+/* end of a number or word token */
+static int is_delim(char ch)
+{
+    return ch == '\0' || ch == ' ' || ch == '\t' || ch == '\r' ||
+           ch == '\n' || ch == '#' || ch == ',' || ch == ']' || ch == '[';
+}
+
+/* 0: a finite number in *x; 1: not a number; 2: NaN; 3: infinite or beyond
+ * the range of a double.  Expects the C numeric locale. */
+static int scan_number(const char *s, size_t len, double *x)
+{
+    char buf[80];
+    if (len == 0 || len >= sizeof buf)
+        return 1;
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    if (isspace((unsigned char)buf[0]))
+        return 1;
+    char *end;
+    double d = strtod(buf, &end);
+    if (end != buf + len)
+        return 1;
+    if (isnan(d))
+        return 2;
+    if (isinf(d))
+        return 3;
+    *x = d;
+    return 0;
+}
+
+/* Optimal string alignment distance (edits and transpositions), for "did
+ * you mean"; large when a string is too long to matter. */
+static int edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b);
+    if (la > 40 || lb > 40)
+        return 99;
+    unsigned char d[41][41];
+    for (size_t i = 0; i <= la; i++)
+        d[i][0] = (unsigned char)i;
+    for (size_t j = 0; j <= lb; j++)
+        d[0][j] = (unsigned char)j;
+    for (size_t i = 1; i <= la; i++) {
+        for (size_t j = 1; j <= lb; j++) {
+            int cost = a[i - 1] != b[j - 1];
+            int best = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < best)
+                best = d[i][j - 1] + 1;
+            if (d[i - 1][j - 1] + cost < best)
+                best = d[i - 1][j - 1] + cost;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
+                d[i - 2][j - 2] + 1 < best)
+                best = d[i - 2][j - 2] + 1;
+            d[i][j] = (unsigned char)best;
+        }
+    }
+    return d[la][lb];
+}
+
+static int find_section(const char *name)
+{
+    for (int s = 0; s < S_COUNT; s++)
+        if (strcmp(SECTION_NAMES[s], name) == 0)
+            return s;
+    return -1;
+}
+
+static int find_key(int sect, const char *name)
+{
+    for (int k = 0; k < K_COUNT; k++)
+        if (KEYS[k].sect == sect && strcmp(KEYS[k].key, name) == 0)
+            return k;
+    return -1;
+}
+
+/* The known key of `sect` nearest to `name`, or -1: a small edit distance,
+ * or the key with its unit suffix left out ("mass" -> "mass_kg"). */
+static int nearest_key(int sect, const char *name)
+{
+    size_t len = strlen(name);
+    int best = -1, best_d = 99;
+    for (int k = 0; k < K_COUNT; k++) {
+        if (KEYS[k].sect != sect)
+            continue;
+        const char *known = KEYS[k].key;
+        int d = edit_distance(name, known);
+        if (len > 0 && strncmp(known, name, len) == 0 && known[len] == '_' &&
+            strchr(known + len + 1, '_') == NULL)
+            d = 1; /* only the unit suffix is missing */
+        if (d < best_d) {
+            best_d = d;
+            best = k;
+        }
+    }
+    int limit = len >= 6 ? 2 : 1;
+    return best_d <= limit && (size_t)best_d < len ? best : -1;
+}
+
+static int unknown_key(ctx *c, int line, int sect, const char *name)
+{
+    char field[200];
+    snprintf(field, sizeof field, "%s.%s", SECTION_NAMES[sect], name);
+    for (int s = 0; s < S_COUNT; s++) {
+        if (s != sect && find_key(s, name) >= 0)
+            return fail_at(c, LEV_E_UNKNOWN, line, field,
+                           "unknown key '%s' in [%s]; it belongs in [%s]",
+                           name, SECTION_NAMES[sect], SECTION_NAMES[s]);
+    }
+    int k = nearest_key(sect, name);
+    if (k >= 0)
+        return fail_at(c, LEV_E_UNKNOWN, line, field,
+                       "unknown key '%s' in [%s]; did you mean '%s'?", name,
+                       SECTION_NAMES[sect], KEYS[k].key);
+    return fail_at(c, LEV_E_UNKNOWN, line, field,
+                   "unknown key '%s' in [%s] (docs/vehicle-file.md lists "
+                   "the keys)",
+                   name, SECTION_NAMES[sect]);
+}
+
+static int unknown_section(ctx *c, int line, const char *name)
+{
+    int best = -1, best_d = 99;
+    for (int s = 0; s < S_COUNT; s++) {
+        int d = edit_distance(name, SECTION_NAMES[s]);
+        if (d < best_d) {
+            best_d = d;
+            best = s;
+        }
+    }
+    if (best >= 0 && best_d <= 2 && (size_t)best_d < strlen(name))
+        return fail_at(c, LEV_E_UNKNOWN, line, "",
+                       "unknown section [%s]; did you mean [%s]?", name,
+                       SECTION_NAMES[best]);
+    return fail_at(c, LEV_E_UNKNOWN, line, "",
+                   "unknown section [%s] (sections: [vehicle], "
+                   "[environment], [driveline], [gearbox], [motor], "
+                   "[inverter], [aux], [battery])",
+                   name);
+}
+
+/* ------------------------------------------------------------------ */
+/* Lexer                                                                */
+/* ------------------------------------------------------------------ */
+
+static void skip_blank(ctx *c)
+{
+    while (*c->p == ' ' || *c->p == '\t')
+        c->p++;
+}
+
+static int at_line_end(const ctx *c)
+{
+    char ch = *c->p;
+    return ch == '\0' || ch == '\n' || ch == '#' ||
+           (ch == '\r' && c->p[1] == '\n');
+}
+
+/* Consumes one line end; at '\0' does nothing. */
+static int newline(ctx *c, const char *field)
+{
+    if (*c->p == '\r') {
+        if (c->p[1] != '\n')
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "carriage return without a line feed");
+        c->p++;
+    }
+    if (*c->p == '\n') {
+        c->p++;
+        c->lineno++;
+    }
+    return LEV_OK;
+}
+
+static void skip_comment(ctx *c)
+{
+    if (*c->p == '#')
+        while (*c->p && *c->p != '\n' && *c->p != '\r')
+            c->p++;
+}
+
+/* After a statement: blanks, an optional comment, then the line end. */
+static int end_statement(ctx *c, const char *field, const char *after)
+{
+    skip_blank(c);
+    skip_comment(c);
+    if (*c->p == '\0')
+        return LEV_OK;
+    if (*c->p == '\n' || *c->p == '\r')
+        return newline(c, field);
+    const char *s = c->p;
+    size_t n = 0;
+    while (s[n] && s[n] != '\n' && s[n] != '\r' && n < 40)
+        n++;
+    return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                   "unexpected text after %s: '%.*s'", after, (int)n, s);
+}
+
+/* Inside arrays: blanks, comments and line ends. */
+static int skip_space_nl(ctx *c, const char *field)
+{
+    for (;;) {
+        skip_blank(c);
+        skip_comment(c);
+        if (*c->p == '\n' || *c->p == '\r') {
+            int st = newline(c, field);
+            if (st)
+                return st;
+            continue;
+        }
+        return LEV_OK;
+    }
+}
+
+static void put_utf8(unsigned long cp, char *out, size_t *n)
+{
+    if (cp < 0x80) {
+        out[(*n)++] = (char)cp;
+    } else if (cp < 0x800) {
+        out[(*n)++] = (char)(0xC0 | (cp >> 6));
+        out[(*n)++] = (char)(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
+        out[(*n)++] = (char)(0xE0 | (cp >> 12));
+        out[(*n)++] = (char)(0x80 | ((cp >> 6) & 0x3F));
+        out[(*n)++] = (char)(0x80 | (cp & 0x3F));
+    } else {
+        out[(*n)++] = (char)(0xF0 | (cp >> 18));
+        out[(*n)++] = (char)(0x80 | ((cp >> 12) & 0x3F));
+        out[(*n)++] = (char)(0x80 | ((cp >> 6) & 0x3F));
+        out[(*n)++] = (char)(0x80 | (cp & 0x3F));
+    }
+}
+
+/* A "basic" (escapes) or 'literal' string on one line. */
+static int read_string(ctx *c, const char *field)
+{
+    value *v = &c->val;
+    char quote = *c->p++;
+    int line = c->lineno;
+    size_t n = 0;
+    for (;;) {
+        unsigned char ch = (unsigned char)*c->p;
+        if (ch == '\0' || ch == '\n' || ch == '\r')
+            return fail_at(c, LEV_E_PARSE, line, field,
+                           "unterminated string: no closing %c on the line",
+                           quote);
+        if (ch == (unsigned char)quote) {
+            c->p++;
+            break;
+        }
+        if ((ch < 0x20 && ch != '\t') || ch == 0x7F)
+            return fail_at(c, LEV_E_PARSE, line, field,
+                           "control character 0x%02X in a string", ch);
+        if (n + 5 >= MAX_STR)
+            return fail_at(c, LEV_E_PARSE, line, field,
+                           "string too long (at most %d bytes)", MAX_STR - 5);
+        if (quote == '"' && ch == '\\') {
+            char e = c->p[1];
+            c->p += 2;
+            switch (e) {
+            case 'b': v->str[n++] = '\b'; break;
+            case 't': v->str[n++] = '\t'; break;
+            case 'n': v->str[n++] = '\n'; break;
+            case 'f': v->str[n++] = '\f'; break;
+            case 'r': v->str[n++] = '\r'; break;
+            case '"': v->str[n++] = '"'; break;
+            case '\\': v->str[n++] = '\\'; break;
+            case 'u':
+            case 'U': {
+                int digits = e == 'u' ? 4 : 8;
+                unsigned long cp = 0;
+                for (int i = 0; i < digits; i++) {
+                    char h = c->p[i];
+                    if (!isxdigit((unsigned char)h))
+                        return fail_at(c, LEV_E_PARSE, line, field,
+                                       "\\%c needs %d hex digits", e, digits);
+                    cp = cp * 16 + (unsigned long)(isdigit((unsigned char)h)
+                                                       ? h - '0'
+                                                       : tolower((unsigned char)h) - 'a' + 10);
+                }
+                c->p += digits;
+                if (cp == 0 || (cp >= 0xD800 && cp <= 0xDFFF) || cp > 0x10FFFF)
+                    return fail_at(c, LEV_E_PARSE, line, field,
+                                   "\\%c escape U+%04lX is not allowed", e, cp);
+                put_utf8(cp, v->str, &n);
+                break;
+            }
+            default:
+                return fail_at(c, LEV_E_PARSE, line, field,
+                               "invalid escape '\\%c' in a string",
+                               e ? e : '0');
+            }
+            continue;
+        }
+        v->str[n++] = (char)ch;
+        c->p++;
+    }
+    v->str[n] = '\0';
+    v->kind = V_STR;
+    return LEV_OK;
+}
+
+static int unterminated(ctx *c, int open_line, const char *field)
+{
+    return fail_at(c, LEV_E_PARSE, open_line, field,
+                   "unterminated array: no ']' for the '[' on line %d",
+                   open_line);
+}
+
+/* Numbers up to ']' (the '[' is consumed).  At most `max` of them. */
+static int read_numbers(ctx *c, const char *field, int open_line, int max,
+                        double *d, int *dline, int *count, const char *what)
+{
+    int n = 0;
+    *count = 0;
+    for (;;) {
+        int st = skip_space_nl(c, field);
+        if (st)
+            return st;
+        char ch = *c->p;
+        if (ch == '\0')
+            return unterminated(c, open_line, field);
+        if (ch == ']') {
+            c->p++;
+            *count = n;
+            return LEV_OK;
+        }
+        if (ch == '[')
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "element %d: expected a number, got an array "
+                           "(arrays nest at most two deep)",
+                           n + 1);
+        if (ch == '"' || ch == '\'')
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "element %d: expected a number, got a string",
+                           n + 1);
+        if (ch == ',')
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "element %d: missing value before ','", n + 1);
+        int el_line = c->lineno;
+        const char *s = c->p;
+        while (!is_delim(*c->p))
+            c->p++;
+        size_t len = (size_t)(c->p - s);
+        double x = 0.0;
+        int r = scan_number(s, len, &x);
+        if (r == 1)
+            return fail_at(c, LEV_E_PARSE, el_line, field,
+                           "element %d: expected a number, got '%.*s'", n + 1,
+                           len > 40 ? 40 : (int)len, s);
+        if (r == 2)
+            return fail_at(c, LEV_E_INVALID, el_line, field,
+                           "element %d is NaN: only finite numbers are "
+                           "allowed",
+                           n + 1);
+        if (r == 3)
+            return fail_at(c, LEV_E_INVALID, el_line, field,
+                           "element %d is infinite or beyond the range of "
+                           "a double",
+                           n + 1);
+        if (n == max)
+            return fail_at(c, LEV_E_RANGE, el_line, field,
+                           "too many values: at most %d %s", max, what);
+        d[n] = x;
+        dline[n] = el_line;
+        n++;
+        st = skip_space_nl(c, field);
+        if (st)
+            return st;
+        ch = *c->p;
+        if (ch == ',') {
+            c->p++;
+            continue;
+        }
+        if (ch == ']') {
+            c->p++;
+            *count = n;
+            return LEV_OK;
+        }
+        if (ch == '\0')
+            return unterminated(c, open_line, field);
+        return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                       "expected ',' or ']' after element %d (is the '[' "
+                       "on line %d missing its ']'?)",
+                       n, open_line);
+    }
+}
+
+static int read_array(ctx *c, int key, const char *field)
+{
+    value *v = &c->val;
+    int open_line = c->lineno;
+    c->p++;
+    int st = skip_space_nl(c, field);
+    if (st)
+        return st;
+    if (KEYS[key].type == T_ARR1) {
+        if (*c->p == '[')
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "expected an array of numbers, got an array of "
+                           "arrays");
+        v->kind = V_ARR1;
+        st = read_numbers(c, field, open_line, LEV_TABLE1_MAX, v->d, v->dline,
+                          &v->n, "in a table");
+        if (!st && v->n == 0)
+            return fail_at(c, LEV_E_PARSE, open_line, field,
+                           "empty array: give at least one value");
+        return st;
+    }
+    v->kind = V_ARR2;
+    v->rows = v->cols = 0;
+    if (*c->p != '[' && *c->p != ']' && *c->p != '\0')
+        return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                       "expected a map: an array of rows, [[...], [...]]");
+    for (;;) {
+        st = skip_space_nl(c, field);
+        if (st)
+            return st;
+        char ch = *c->p;
+        if (ch == '\0')
+            return unterminated(c, open_line, field);
+        if (ch == ']') {
+            c->p++;
+            break;
+        }
+        if (ch != '[')
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "row %d: expected a row '[...]' of the map",
+                           v->rows + 1);
+        if (v->rows == LEV_TABLE2_MAX)
+            return fail_at(c, LEV_E_RANGE, c->lineno, field,
+                           "too many rows: at most %d", LEV_TABLE2_MAX);
+        int row_line = c->lineno;
+        c->p++;
+        int n = 0;
+        st = read_numbers(c, field, row_line, LEV_TABLE2_MAX, v->rowbuf,
+                          v->rowline, &n, "in a row");
+        if (st)
+            return st;
+        if (n == 0)
+            return fail_at(c, LEV_E_PARSE, row_line, field, "row %d is empty",
+                           v->rows + 1);
+        if (v->rows == 0)
+            v->cols = n;
+        else if (n != v->cols)
+            return fail_at(c, LEV_E_PARSE, row_line, field,
+                           "ragged map: row %d has %d value%s, row 1 has %d",
+                           v->rows + 1, n, n == 1 ? "" : "s", v->cols);
+        for (int j = 0; j < n; j++) {
+            v->d[v->rows * v->cols + j] = v->rowbuf[j];
+            v->dline[v->rows * v->cols + j] = v->rowline[j];
+        }
+        v->rline[v->rows++] = row_line;
+        st = skip_space_nl(c, field);
+        if (st)
+            return st;
+        ch = *c->p;
+        if (ch == ',') {
+            c->p++;
+            continue;
+        }
+        if (ch == ']') {
+            c->p++;
+            break;
+        }
+        if (ch == '\0')
+            return unterminated(c, open_line, field);
+        return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                       "expected ',' or ']' after row %d (is the '[' on "
+                       "line %d missing its ']'?)",
+                       v->rows, open_line);
+    }
+    if (v->rows == 0)
+        return fail_at(c, LEV_E_PARSE, open_line, field,
+                       "empty map: give at least one row");
+    return LEV_OK;
+}
+
+static const char *type_name(int type)
+{
+    switch (type) {
+    case T_NUM: return "a number";
+    case T_INT: return "a whole number";
+    case T_STR: return "a string";
+    case T_ARR1: return "an array of numbers";
+    default: return "a map (an array of rows)";
+    }
+}
+
+/* Reads the value at c->p for `key`.  `raw_strings`: a string key takes
+ * the rest of the text as it is when it is not quoted (--set). */
+static int read_value(ctx *c, int key, int raw_strings)
+{
+    value *v = &c->val;
+    char field[96];
+    key_field(key, field, sizeof field);
+    char ch = *c->p;
+    if (ch == '[') {
+        if (KEYS[key].type != T_ARR1 && KEYS[key].type != T_ARR2)
+            return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                           "expected %s, got an array",
+                           type_name(KEYS[key].type));
+        return read_array(c, key, field);
+    }
+    if (ch == '"' || ch == '\'')
+        return read_string(c, field);
+    if (raw_strings && KEYS[key].type == T_STR) {
+        size_t n = strlen(c->p);
+        while (n > 0 && isspace((unsigned char)c->p[n - 1]))
+            n--;
+        if (n >= MAX_STR - 5)
+            return fail_at(c, LEV_E_PARSE, 0, field,
+                           "string too long (at most %d bytes)", MAX_STR - 5);
+        memcpy(v->str, c->p, n);
+        v->str[n] = '\0';
+        c->p += n;
+        v->kind = V_STR;
+        return LEV_OK;
+    }
+    const char *s = c->p;
+    while (!is_delim(*c->p))
+        c->p++;
+    size_t len = (size_t)(c->p - s);
+    if (len == 0)
+        return fail_at(c, LEV_E_PARSE, c->lineno, field,
+                       "expected a value, got '%c'", *s);
+    size_t keep = len < MAX_STR - 1 ? len : MAX_STR - 1;
+    memcpy(v->str, s, keep);
+    v->str[keep] = '\0';
+    if (strcmp(v->str, "true") == 0 || strcmp(v->str, "false") == 0) {
+        v->kind = V_BOOL;
+        return LEV_OK;
+    }
+    int r = scan_number(s, len, &v->num);
+    if (r == 2)
+        return fail_at(c, LEV_E_INVALID, c->lineno, field,
+                       "NaN is not allowed: give a finite number");
+    if (r == 3)
+        return fail_at(c, LEV_E_INVALID, c->lineno, field,
+                       "'%s' is infinite or beyond the range of a double: "
+                       "give a finite number",
+                       v->str);
+    v->kind = r == 0 ? V_NUM : V_WORD;
+    return LEV_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Values into the vehicle                                              */
+/* ------------------------------------------------------------------ */
+
+static int in_range(const key_spec *k, double x)
+{
+    if (k->flags & R_LO) {
+        if ((k->flags & R_LO_OPEN) ? !(x > k->lo) : !(x >= k->lo))
+            return 0;
+    }
+    if (k->flags & R_HI) {
+        if ((k->flags & R_HI_OPEN) ? !(x < k->hi) : !(x <= k->hi))
+            return 0;
+    }
+    return 1;
+}
+
+static void range_text(const key_spec *k, char *buf, size_t size)
+{
+    unsigned f = k->flags;
+    if ((f & R_LO) && (f & R_HI))
+        snprintf(buf, size, "in %c%g, %g%c", (f & R_LO_OPEN) ? '(' : '[',
+                 k->lo, k->hi, (f & R_HI_OPEN) ? ')' : ']');
+    else if (f & R_LO)
+        snprintf(buf, size, "%s %g", (f & R_LO_OPEN) ? ">" : ">=", k->lo);
+    else if (f & R_HI)
+        snprintf(buf, size, "%s %g", (f & R_HI_OPEN) ? "<" : "<=", k->hi);
+    else
+        snprintf(buf, size, "finite");
+}
+
+/* Checks the elements of an array value for `key`: range and, for axes,
+ * strictly increasing.  Returns the status and fills msg / *bad. cols > 0:
+ * a map, elements named by row and column. */
+static int check_elements(int key, const double *d, int n, int cols,
+                          char *msg, size_t size, int *bad)
+{
+    const key_spec *k = &KEYS[key];
+    char where[48], range[64];
+    for (int i = 0; i < n; i++) {
+        if (cols > 0)
+            snprintf(where, sizeof where, "row %d, column %d", i / cols + 1,
+                     i % cols + 1);
+        else
+            snprintf(where, sizeof where, "element %d", i + 1);
+        if (!in_range(k, d[i])) {
+            range_text(k, range, sizeof range);
+            snprintf(msg, size, "%s must be %s, got %.17g", where, range,
+                     d[i]);
+            *bad = i;
+            return LEV_E_INVALID;
+        }
+        if ((k->flags & R_AXIS) && i > 0 && !(d[i] > d[i - 1])) {
+            snprintf(msg, size,
+                     "axis must be strictly increasing: element %d (%.17g) is "
+                     "not above element %d (%.17g)",
+                     i + 1, d[i], i, d[i - 1]);
+            *bad = i;
+            return LEV_E_INVALID;
+        }
+    }
+    return LEV_OK;
+}
+
+static lev_table1 *table1_of(lev_vehicle *v, int t)
+{
+    switch (t) {
+    case T1_GEAR_EFF: return &v->gearbox_eff;
+    case T1_MOTOR_PEAK: return &v->motor_peak_torque;
+    case T1_OCV: return &v->battery_ocv;
+    default: return &v->battery_r;
+    }
+}
+
+static lev_table2 *table2_of(lev_vehicle *v, int t)
+{
+    return t == T2_CVT ? &v->cvt_map : &v->motor_eff;
+}
+
+static int parse_digits(const char **pp, double *x)
+{
+    const char *p = *pp, *s = p;
+    while (isdigit((unsigned char)*p))
+        p++;
+    if (p == s || p - s > 4)
+        return 0;
+    if (*p == '.' && isdigit((unsigned char)p[1])) {
+        p++;
+        while (isdigit((unsigned char)*p))
+            p++;
+    }
+    char buf[16];
+    size_t n = (size_t)(p - s);
+    if (n >= sizeof buf)
+        return 0;
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+    *x = strtod(buf, NULL);
+    *pp = p;
+    return 1;
+}
+
+/* ISO metric tyre size: [P|LT|T|ST]width/aspect[ ][Z]R|D|B|-rim, optionally
+ * followed by a service description ("62T").  1 when it reads. */
+static int parse_tyre(const char *s, double *w, double *aspect, double *rim)
+{
+    const char *p = s;
+    while (*p == ' ')
+        p++;
+    for (int i = 0; i < 2 && isalpha((unsigned char)*p); i++)
+        p++;
+    if (!parse_digits(&p, w) || *p != '/')
+        return 0;
+    p++;
+    if (!parse_digits(&p, aspect))
+        return 0;
+    while (*p == ' ')
+        p++;
+    if (*p == '-') {
+        p++;
+    } else {
+        if (toupper((unsigned char)*p) == 'Z')
+            p++;
+        int ch = toupper((unsigned char)*p);
+        if (ch != 'R' && ch != 'D' && ch != 'B')
+            return 0;
+        p++;
+    }
+    while (*p == ' ')
+        p++;
+    if (!parse_digits(&p, rim))
+        return 0;
+    while (*p == ' ')
+        p++;
+    if (isdigit((unsigned char)*p)) { /* load index (or dual "62/60") */
+        while (isdigit((unsigned char)*p) || *p == '/')
+            p++;
+        while (*p == ' ')
+            p++;
+        if (!isalpha((unsigned char)*p)) /* then the speed symbol */
+            return 0;
+        p++;
+        while (*p == ' ')
+            p++;
+    }
+    return *p == '\0';
+}
+
+static void resolve_path(const char *dir, const char *name, char *out,
+                         size_t size, int *too_long)
+{
+    int absolute = name[0] == '/' || name[0] == '\\' ||
+                   (isalpha((unsigned char)name[0]) && name[1] == ':');
+    int n;
+    if (!dir || !*dir || absolute)
+        n = snprintf(out, size, "%s", name);
+    else
+        n = snprintf(out, size, "%s/%s", dir, name);
+    *too_long = n < 0 || (size_t)n >= size;
+}
+
+/* Internal CSV map reader: also returns the line of every row (and of the
+ * header) so that range errors can point at them. */
+static int csv2_parse(const char *text, const char *file, lev_table2 *t,
+                      int *row_line, int *head_line, lev_error *err);
+
+static int load_map_file(ctx *c, int key, int line)
+{
+    int t = KEYS[key].tab;
+    const int *keys = T2_KEYS[t];
+    char path[1024];
+    int too_long;
+    resolve_path(c->dir, c->val.str, path, sizeof path, &too_long);
+    if (too_long)
+        return failk(c, LEV_E_INVALID, line, key, "map file path too long");
+    if (!c->val.str[0])
+        return failk(c, LEV_E_INVALID, line, key, "empty file name");
+    char *text = NULL;
+    lev_error e;
+    lev_error_clear(&e);
+    int st = lev_read_file(path, &text, NULL, &e);
+    if (st)
+        return failk(c, st, line, key, "%s", e.message);
+    lev_table2 *m = &c->t2[t];
+    int rl[LEV_TABLE2_MAX], hl = 0;
+    st = csv2_parse(text, path, m, rl, &hl, &e);
+    free(text);
+    if (st)
+        return failk(c, st, line, key, "%s", e.message);
+    /* the values must pass the same checks as inline arrays */
+    char msg[200], zf[96];
+    int bad = 0;
+    if ((st = check_elements(keys[0], m->x, m->nx, 0, msg, sizeof msg, &bad)))
+        return failk(c, st, line, key, "%s:%d: x axis (%s): %s", path,
+                     rl[bad], KEYS[keys[0]].key, msg);
+    if ((st = check_elements(keys[1], m->y, m->ny, 0, msg, sizeof msg, &bad)))
+        return failk(c, st, line, key, "%s:%d: y axis (%s): %s", path, hl,
+                     KEYS[keys[1]].key, msg);
+    if ((st = check_elements(keys[2], m->z, m->nx * m->ny, m->ny, msg,
+                             sizeof msg, &bad))) {
+        key_field(keys[2], zf, sizeof zf);
+        return failk(c, st, line, key, "%s:%d: %s: %s", path,
+                     rl[bad / m->ny], zf, msg);
+    }
+    c->t2_nx[t] = c->t2_rows[t] = m->nx;
+    c->t2_ny[t] = c->t2_cols[t] = m->ny;
+    c->t2_file[t] = 1;
+    return LEV_OK;
+}
+
+static const char *kind_text(const value *v, char *buf, size_t size)
+{
+    switch (v->kind) {
+    case V_NUM: snprintf(buf, size, "a number (%.60s)", v->str); break;
+    case V_STR: snprintf(buf, size, "a string (\"%.60s\")", v->str); break;
+    case V_BOOL: snprintf(buf, size, "%.60s", v->str); break;
+    case V_WORD: snprintf(buf, size, "'%.60s'", v->str); break;
+    case V_ARR1: snprintf(buf, size, "an array"); break;
+    default: snprintf(buf, size, "a map"); break;
+    }
+    return buf;
+}
+
+static double convert(int conv, double x)
+{
+    switch (conv) {
+    case C_KMH: return x / KMH_PER_MPS;
+    case C_RPM: return x * RPM_TO_RADPS;
+    case C_PCT: return atan(x / 100.0);
+    case C_DEG: return x * DEG_TO_RAD;
+    default: return x;
+    }
+}
+
+/* Stores the value just read for `key` given on `line`. */
+static int apply(ctx *c, int key, int line)
+{
+    const key_spec *k = &KEYS[key];
+    value *v = &c->val;
+    lev_vehicle *w = &c->work;
+    char buf[96], range[64], msg[200];
+    c->given[key] = 1;
+    c->line[key] = line;
+
+    if (k->type == T_NUM || k->type == T_INT) {
+        if (v->kind != V_NUM)
+            return failk(c, LEV_E_PARSE, line, key, "expected %s, got %s",
+                         type_name(k->type), kind_text(v, buf, sizeof buf));
+        if (!in_range(k, v->num)) {
+            range_text(k, range, sizeof range);
+            return failk(c, LEV_E_INVALID, line, key, "must be %s, got %s",
+                         range, v->str);
+        }
+        if (k->type == T_INT && v->num != floor(v->num))
+            return failk(c, LEV_E_INVALID, line, key,
+                         "must be a whole number, got %s", v->str);
+        c->num[key] = v->num;
+    } else if (k->type == T_STR) {
+        if (v->kind == V_WORD)
+            return failk(c, LEV_E_PARSE, line, key,
+                         "expected a string: write it in double quotes, "
+                         "\"%s\"",
+                         v->str);
+        if (v->kind != V_STR)
+            return failk(c, LEV_E_PARSE, line, key, "expected a string, got %s",
+                         kind_text(v, buf, sizeof buf));
+    } else {
+        int cols = k->type == T_ARR2 ? v->cols : 0;
+        int n = k->type == T_ARR2 ? v->rows * v->cols : v->n;
+        int bad = 0;
+        int st = check_elements(key, v->d, n, cols, msg, sizeof msg, &bad);
+        if (st)
+            return failk(c, st, v->dline[bad], key, "%s", msg);
+    }
+
+    switch (k->act) {
+    case A_FIELD:
+        *(double *)(void *)((char *)w + k->off) = convert(k->conv, v->num);
+        break;
+    case A_INT:
+        *(int *)(void *)((char *)w + k->off) = (int)v->num;
+        break;
+    case A_LOCAL:
+        break;
+    case A_NAME: {
+        size_t n = strlen(v->str);
+        if (n >= sizeof w->name)
+            return failk(c, LEV_E_INVALID, line, key,
+                         "too long: %zu bytes, at most %zu", n,
+                         sizeof w->name - 1);
+        memset(w->name, 0, sizeof w->name);
+        memcpy(w->name, v->str, n);
+        break;
+    }
+    case A_GEARBOX:
+        if (strcmp(v->str, "cvt") == 0)
+            w->gearbox = LEV_GEARBOX_CVT;
+        else if (strcmp(v->str, "fixed") == 0)
+            w->gearbox = LEV_GEARBOX_FIXED;
+        else
+            return failk(c, LEV_E_INVALID, line, key,
+                         "must be \"cvt\" or \"fixed\", got \"%s\"", v->str);
+        break;
+    case A_DERATE:
+        if (strcmp(v->str, "timer") == 0)
+            w->derate = LEV_DERATE_TIMER;
+        else if (strcmp(v->str, "none") == 0)
+            w->derate = LEV_DERATE_NONE;
+        else
+            return failk(c, LEV_E_INVALID, line, key,
+                         "must be \"timer\" or \"none\", got \"%s\"", v->str);
+        break;
+    case A_TYRE:
+        if (!parse_tyre(v->str, &c->tyre_w, &c->tyre_aspect, &c->tyre_rim))
+            return failk(c, LEV_E_INVALID, line, key,
+                         "\"%s\" is not a tyre size: expected width/aspect "
+                         "R rim, e.g. \"125/80R13\", \"145/80 R13\" or "
+                         "\"125/80-13\"",
+                         v->str);
+        if (c->tyre_w < 50.0 || c->tyre_w > 500.0 || c->tyre_aspect < 10.0 ||
+            c->tyre_aspect > 150.0 || c->tyre_rim < 4.0 || c->tyre_rim > 30.0)
+            return failk(c, LEV_E_INVALID, line, key,
+                         "\"%s\" is not a plausible tyre: width 50 to 500 "
+                         "mm, aspect 10 to 150 %%, rim 4 to 30 in",
+                         v->str);
+        snprintf(c->tyre, sizeof c->tyre, "%s", v->str);
+        break;
+    case A_T1X:
+        memcpy(c->t1[k->tab].x, v->d, (size_t)v->n * sizeof(double));
+        c->t1_nx[k->tab] = v->n;
+        break;
+    case A_T1Y:
+        memcpy(c->t1[k->tab].y, v->d, (size_t)v->n * sizeof(double));
+        c->t1_ny[k->tab] = v->n;
+        break;
+    case A_T2X:
+    case A_T2Y:
+        if (v->n > LEV_TABLE2_MAX)
+            return failk(c, LEV_E_RANGE, v->dline[LEV_TABLE2_MAX], key,
+                         "too many values: at most %d on a map axis",
+                         LEV_TABLE2_MAX);
+        if (k->act == A_T2X) {
+            memcpy(c->t2[k->tab].x, v->d, (size_t)v->n * sizeof(double));
+            c->t2_nx[k->tab] = v->n;
+        } else {
+            memcpy(c->t2[k->tab].y, v->d, (size_t)v->n * sizeof(double));
+            c->t2_ny[k->tab] = v->n;
+        }
+        break;
+    case A_T2Z:
+        memcpy(c->t2[k->tab].z, v->d,
+               (size_t)(v->rows * v->cols) * sizeof(double));
+        c->t2_rows[k->tab] = v->rows;
+        c->t2_cols[k->tab] = v->cols;
+        break;
+    case A_T2FILE:
+        return load_map_file(c, key, line);
+    default:
+        break;
+    }
+    return LEV_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* After the last key: conflicts, derived values, tables, checks        */
+/* ------------------------------------------------------------------ */
+
+static int conflict(ctx *c, int a, int b)
+{
+    if (!c->given[a] || !c->given[b])
+        return LEV_OK;
+    int later = c->line[b] >= c->line[a] ? b : a;
+    int other = later == a ? b : a;
+    return failk(c, LEV_E_INVALID, c->line[later], later,
+                 "conflicts with %s on line %d: give one or the other",
+                 KEYS[other].key, c->line[other]);
+}
+
+static int first_given(const ctx *c, const int *keys, int n)
+{
+    int best = -1;
+    for (int i = 0; i < n; i++)
+        if (c->given[keys[i]] &&
+            (best < 0 || c->line[keys[i]] < c->line[best]))
+            best = keys[i];
+    return best;
+}
+
+static int check_conflicts(ctx *c)
+{
+    static const int MASS_PARTS[3] = {K_MASS_BODY, K_MASS_PT, K_MASS_DRIVER};
+    static const int DIMS[4] = {K_WIDTH, K_HEIGHT, K_CLEARANCE, K_TYRE_WIDTH};
+    int st;
+    int part = first_given(c, MASS_PARTS, 3);
+    if (c->given[K_MASS] && part >= 0) {
+        int later = c->line[part] > c->line[K_MASS] ? part : K_MASS;
+        return failk(c, LEV_E_INVALID, c->line[later], later,
+                     "give either mass_kg (line %d) or its parts "
+                     "mass_bodywork_kg, mass_powertrain_kg, mass_driver_kg "
+                     "(line %d), not both",
+                     c->line[K_MASS], c->line[part]);
+    }
+    if ((st = conflict(c, K_RD, K_TYRE)) || (st = conflict(c, K_RD, K_TYRE_FACTOR)))
+        return st;
+    int dim = first_given(c, DIMS, 4);
+    if (c->given[K_AREA] && dim >= 0)
+        return conflict(c, K_AREA, dim);
+    if ((st = conflict(c, K_VMAX_KMH, K_VMAX_MPS)) ||
+        (st = conflict(c, K_GRADE_PCT, K_GRADE_DEG)) ||
+        (st = conflict(c, K_GRADE_PCT, K_GRADE_RAD)) ||
+        (st = conflict(c, K_GRADE_DEG, K_GRADE_RAD)) ||
+        (st = conflict(c, K_M_MAX_RPM, K_M_MAX_RADPS)) ||
+        (st = conflict(c, K_GB_RATIO, K_GB_RMIN)) ||
+        (st = conflict(c, K_GB_RATIO, K_GB_RMAX)) ||
+        (st = conflict(c, K_GB_RATIO, K_GB_COUNT)))
+        return st;
+    for (int t = 0; t < T2_COUNT; t++)
+        for (int i = 0; i < 3; i++)
+            if ((st = conflict(c, T2_KEYS[t][3], T2_KEYS[t][i])))
+                return st;
+
+    if (part >= 0) {
+        for (int i = 0; i < 3; i++)
+            if (!c->given[MASS_PARTS[i]])
+                return failk(c, LEV_E_INVALID, c->line[part], part,
+                             "the mass parts come together: %s is missing "
+                             "(mass_kg = bodywork + powertrain + battery "
+                             "units * unit mass + driver)%s",
+                             KEYS[MASS_PARTS[i]].key,
+                             c->set_mode ? "; with --set, set vehicle.mass_kg"
+                                         : "");
+    }
+    if (c->given[K_TYRE_FACTOR] && !c->given[K_TYRE])
+        return failk(c, LEV_E_INVALID, c->line[K_TYRE_FACTOR], K_TYRE_FACTOR,
+                     "applies to a tyre code: give tyre = \"...\" too");
+    if (dim >= 0) {
+        for (int i = 0; i < 3; i++)
+            if (!c->given[DIMS[i]])
+                return failk(c, LEV_E_INVALID, c->line[dim], dim,
+                             "the frontal area dimensions come together: %s "
+                             "is missing (A_f = (w*(h-hgc) + "
+                             "2*hgc*w_tyre)/1e6)%s",
+                             KEYS[DIMS[i]].key,
+                             c->set_mode
+                                 ? "; with --set, set vehicle.frontal_area_m2"
+                                 : "");
+        if (!c->given[K_TYRE_WIDTH] && !c->given[K_TYRE])
+            return failk(c, LEV_E_INVALID, c->line[dim], dim,
+                         "the frontal area needs tyre_width_mm (or a tyre "
+                         "code to take the width from)");
+    }
+    return LEV_OK;
+}
+
+static void derive_values(ctx *c)
+{
+    lev_vehicle *w = &c->work;
+    lev_vehicle_derived *der = c->der;
+
+    if (c->given[K_MASS_BODY]) {
+        int units = c->given[K_UNITS] ? (int)c->num[K_UNITS] : BASE_UNITS;
+        double unit_kg =
+            c->given[K_UNIT_MASS] ? c->num[K_UNIT_MASS] : BASE_UNIT_MASS_KG;
+        double body = c->num[K_MASS_BODY], pt = c->num[K_MASS_PT],
+               driver = c->num[K_MASS_DRIVER];
+        w->mass_kg = body + pt + units * unit_kg + driver;
+        der->mass_kg = 1;
+        note(c, "mass_kg = %g + %g + %d*%g + %g = %g (derived: bodywork + "
+                "powertrain + battery units*unit mass + driver)",
+             body, pt, units, unit_kg, driver, w->mass_kg);
+        if (!c->given[K_UNITS] || !c->given[K_UNIT_MASS])
+            note(c, "mass_kg: battery.%s not given, base value %s (table 2.1)",
+                 !c->given[K_UNITS] && !c->given[K_UNIT_MASS]
+                     ? "units and unit_mass_kg"
+                     : (!c->given[K_UNITS] ? "units" : "unit_mass_kg"),
+                 !c->given[K_UNITS] && !c->given[K_UNIT_MASS]
+                     ? "6 and 28 kg"
+                     : (!c->given[K_UNITS] ? "6" : "28 kg"));
+    } else if (c->given[K_UNIT_MASS] || c->given[K_UNITS]) {
+        note(c, "mass_kg = %g kept: battery units and unit_mass_kg change it "
+                "only with the [vehicle] mass parts",
+             w->mass_kg);
+    }
+
+    if (c->given[K_TYRE]) {
+        double factor = c->given[K_TYRE_FACTOR] ? c->num[K_TYRE_FACTOR]
+                                                : BASE_TYRE_FACTOR;
+        w->rolling_radius_m = (c->tyre_w * c->tyre_aspect / 100.0 +
+                               25.4 * c->tyre_rim / 2.0) *
+                              factor / 1000.0;
+        der->rolling_radius_m = 1;
+        note(c, "rolling_radius_m = (%g*%g/100 + 25.4*%g/2) * %g / 1000 = %g "
+                "(derived from tyre \"%s\"%s)",
+             c->tyre_w, c->tyre_aspect, c->tyre_rim, factor,
+             w->rolling_radius_m, c->tyre,
+             c->given[K_TYRE_FACTOR] ? "" : ", factor 0.97 of section 3.2");
+    }
+
+    if (c->given[K_WIDTH]) {
+        double wd = c->num[K_WIDTH], h = c->num[K_HEIGHT],
+               hgc = c->num[K_CLEARANCE];
+        double wt = c->given[K_TYRE_WIDTH] ? c->num[K_TYRE_WIDTH] : c->tyre_w;
+        w->frontal_area_m2 = (wd * (h - hgc) + 2.0 * hgc * wt) / 1e6;
+        der->frontal_area_m2 = 1;
+        note(c, "frontal_area_m2 = (%g*(%g - %g) + 2*%g*%g) / 1e6 = %g "
+                "(derived: width, height, ground clearance, tyre width%s)",
+             wd, h, hgc, hgc, wt, w->frontal_area_m2,
+             c->given[K_TYRE_WIDTH] ? "" : " from the tyre code");
+    }
+
+    if (c->given[K_GB_RATIO]) {
+        w->ratio_min = w->ratio_max = c->num[K_GB_RATIO];
+        w->ratio_count = 1;
+    }
+}
+
+static int assemble_table1(ctx *c, int t)
+{
+    int kx = T1_KEYS[t][0], ky = T1_KEYS[t][1];
+    int gx = c->given[kx], gy = c->given[ky];
+    if (!gx && !gy)
+        return LEV_OK;
+    lev_table1 *dst = table1_of(&c->work, t);
+    const lev_table1 *part = &c->t1[t];
+    int n = gx ? c->t1_nx[t] : dst->n;
+    if (gy && c->t1_ny[t] != n) {
+        if (gx)
+            return failk(c, LEV_E_INVALID, c->line[ky], ky,
+                         "has %d values but %s has %d", c->t1_ny[t],
+                         KEYS[kx].key, n);
+        return failk(c, LEV_E_INVALID, c->line[ky], ky,
+                     "has %d values but the current %s has %d: give %s too",
+                     c->t1_ny[t], KEYS[kx].key, n, KEYS[kx].key);
+    }
+    if (gx && !gy && n != dst->n)
+        return failk(c, LEV_E_INVALID, c->line[kx], kx,
+                     "has %d values but the current %s has %d: give %s too",
+                     n, KEYS[ky].key, dst->n, KEYS[ky].key);
+    lev_table1 out;
+    memset(&out, 0, sizeof out);
+    out.n = n;
+    for (int i = 0; i < n; i++) {
+        out.x[i] = gx ? part->x[i] : dst->x[i];
+        out.y[i] = gy ? part->y[i] : dst->y[i];
+    }
+    *dst = out;
+    return LEV_OK;
+}
+
+static int assemble_table2(ctx *c, int t)
+{
+    const int *k = T2_KEYS[t];
+    lev_table2 *dst = table2_of(&c->work, t);
+    if (c->t2_file[t]) {
+        memset(&c->tmp2, 0, sizeof c->tmp2);
+        const lev_table2 *m = &c->t2[t];
+        c->tmp2.nx = m->nx;
+        c->tmp2.ny = m->ny;
+        memcpy(c->tmp2.x, m->x, (size_t)m->nx * sizeof(double));
+        memcpy(c->tmp2.y, m->y, (size_t)m->ny * sizeof(double));
+        memcpy(c->tmp2.z, m->z, (size_t)(m->nx * m->ny) * sizeof(double));
+        *dst = c->tmp2;
+        return LEV_OK;
+    }
+    int gx = c->given[k[0]], gy = c->given[k[1]], gz = c->given[k[2]];
+    if (!gx && !gy && !gz)
+        return LEV_OK;
+    int rows = gz ? c->t2_rows[t] : dst->nx;
+    int cols = gz ? c->t2_cols[t] : dst->ny;
+    if (gx && c->t2_nx[t] != rows)
+        return failk(c, LEV_E_INVALID, c->line[k[0]], k[0],
+                     "has %d values but %s %s %d rows%s", c->t2_nx[t],
+                     gz ? "" : "the current", KEYS[k[2]].key, rows,
+                     gz ? "" : ": give the map too");
+    if (gy && c->t2_ny[t] != cols)
+        return failk(c, LEV_E_INVALID, c->line[k[1]], k[1],
+                     "has %d values but %s %s has %d columns%s", c->t2_ny[t],
+                     gz ? "" : "the current", KEYS[k[2]].key, cols,
+                     gz ? "" : ": give the map too");
+    if (gz && !gx && rows != dst->nx)
+        return failk(c, LEV_E_INVALID, c->line[k[2]], k[2],
+                     "has %d rows but the current %s has %d values: give %s "
+                     "too",
+                     rows, KEYS[k[0]].key, dst->nx, KEYS[k[0]].key);
+    if (gz && !gy && cols != dst->ny)
+        return failk(c, LEV_E_INVALID, c->line[k[2]], k[2],
+                     "has %d columns but the current %s has %d values: give "
+                     "%s too",
+                     cols, KEYS[k[1]].key, dst->ny, KEYS[k[1]].key);
+    lev_table2 *out = &c->tmp2;
+    memset(out, 0, sizeof *out);
+    out->nx = rows;
+    out->ny = cols;
+    const lev_table2 *part = &c->t2[t];
+    for (int i = 0; i < rows; i++)
+        out->x[i] = gx ? part->x[i] : dst->x[i];
+    for (int j = 0; j < cols; j++)
+        out->y[j] = gy ? part->y[j] : dst->y[j];
+    for (int i = 0; i < rows * cols; i++)
+        out->z[i] = gz ? part->z[i] : dst->z[i];
+    *dst = *out;
+    return LEV_OK;
+}
+
+static int table1_given(const ctx *c, int t)
+{
+    return c->given[T1_KEYS[t][0]] || c->given[T1_KEYS[t][1]];
+}
+
+static int table2_given(const ctx *c, int t)
+{
+    for (int i = 0; i < 4; i++)
+        if (c->given[T2_KEYS[t][i]])
+            return 1;
+    return 0;
+}
+
+static int build_tables(ctx *c)
+{
+    lev_vehicle *w = &c->work;
+    const lev_vehicle *b = c->base;
+    lev_vehicle_derived *der = c->der;
+    int st;
+    for (int t = 0; t < T2_COUNT; t++)
+        if ((st = assemble_table2(c, t)))
+            return st;
+    if ((st = assemble_table1(c, T1_GEAR_EFF)) ||
+        (st = assemble_table1(c, T1_MOTOR_PEAK)))
+        return st;
+
+    /* motor ratings changed, curves not given: rebuild them */
+    int changed = (c->given[K_M_PEAK_P] &&
+                   w->motor_peak_power_W != b->motor_peak_power_W) ||
+                  (c->given[K_M_PEAK_T] &&
+                   w->motor_peak_torque_Nm != b->motor_peak_torque_Nm) ||
+                  ((c->given[K_M_MAX_RPM] || c->given[K_M_MAX_RADPS]) &&
+                   w->motor_max_speed_radps != b->motor_max_speed_radps);
+    if (changed && !table1_given(c, T1_MOTOR_PEAK)) {
+        lev_build_motor_curve(w);
+        note(c, "motor peak torque curve rebuilt from peak_torque_Nm %g, "
+                "peak_power_W %g, max speed %g rpm: constant torque up to "
+                "%g rad/s, constant power above (derived)",
+             w->motor_peak_torque_Nm, w->motor_peak_power_W,
+             w->motor_max_speed_radps / RPM_TO_RADPS,
+             fmin(w->motor_peak_power_W / w->motor_peak_torque_Nm,
+                  w->motor_max_speed_radps));
+    }
+    if (changed && !table2_given(c, T2_MOTOR_EFF)) {
+        lev_build_motor_eff_map(w);
+        note(c, "motor efficiency map rebuilt from the default loss model "
+                "scaled to %g W, %g N m, %g rpm (derived)",
+             w->motor_peak_power_W, w->motor_peak_torque_Nm,
+             w->motor_max_speed_radps / RPM_TO_RADPS);
+    }
+
+    /* the ratio range of a CVT changed, map not given: rebuild it */
+    if (w->gearbox == LEV_GEARBOX_CVT && !table2_given(c, T2_CVT) &&
+        ((c->given[K_GB_RMIN] && w->ratio_min != b->ratio_min) ||
+         (c->given[K_GB_RMAX] && w->ratio_max != b->ratio_max)) &&
+        w->ratio_min > 0.0 && w->ratio_max > w->ratio_min) {
+        lev_build_cvt_map(w);
+        note(c, "gearbox map_ratio rebuilt from the default schedule for "
+                "ratios %g to %g (derived)",
+             w->ratio_min, w->ratio_max);
+    }
+
+    /* battery unit data given: scale the default OCV and R shapes */
+    if (c->given[K_UNITS] || c->given[K_UNIT_OCV] || c->given[K_UNIT_R]) {
+        int ocv_given = table1_given(c, T1_OCV), r_given = table1_given(c, T1_R);
+        if (ocv_given && r_given) {
+            note(c, "battery unit data not used for the tables: soc_ocv/ocv_V "
+                    "and soc_r/r_ohm are given");
+        } else {
+            int units = c->given[K_UNITS] ? (int)c->num[K_UNITS] : BASE_UNITS;
+            double ocv = c->given[K_UNIT_OCV] ? c->num[K_UNIT_OCV]
+                                              : BASE_UNIT_OCV_V;
+            double r = c->given[K_UNIT_R] ? c->num[K_UNIT_R] : BASE_UNIT_R_OHM;
+            lev_build_battery_tables(w, units, ocv, r);
+            der->battery_tables = 1;
+            if (!ocv_given)
+                note(c, "battery ocv_V(soc) = default shape scaled to %d*%g V "
+                        "= %g V at SOC 1 (derived)",
+                     units, ocv, units * ocv);
+            if (!r_given)
+                note(c, "battery r_ohm(soc) = default shape scaled to %d*%g "
+                        "ohm = %g ohm at SOC 1 (derived)",
+                     units, r, units * r);
+            static const struct {
+                int key;
+                const char *value;
+            } BASE[3] = {{K_UNITS, "6"},
+                         {K_UNIT_OCV, "12 V"},
+                         {K_UNIT_R, "0.0045 ohm"}};
+            char keys[96] = "", values[64] = "";
+            int missing = 0;
+            for (int i = 0; i < 3; i++) {
+                if (c->given[BASE[i].key])
+                    continue;
+                size_t nk = strlen(keys), nv = strlen(values);
+                snprintf(keys + nk, sizeof keys - nk, "%s%s",
+                         missing ? ", " : "", KEYS[BASE[i].key].key);
+                snprintf(values + nv, sizeof values - nv, "%s%s",
+                         missing ? ", " : "", BASE[i].value);
+                missing++;
+            }
+            if (missing)
+                note(c, "battery tables: %s not given, base value%s %s "
+                        "(table 2.1)",
+                     keys, missing > 1 ? "s" : "", values);
+        }
+    }
+    if ((st = assemble_table1(c, T1_OCV)) || (st = assemble_table1(c, T1_R)))
+        return st;
+    return LEV_OK;
+}
+
+static int cross_checks(ctx *c)
+{
+    const lev_vehicle *w = &c->work;
+    if (c->given[K_GB_RATIO] && w->gearbox != LEV_GEARBOX_FIXED)
+        return failk(c, LEV_E_INVALID, c->line[K_GB_RATIO], K_GB_RATIO,
+                     "applies to type = \"fixed\"; the gearbox is a CVT "
+                     "(give ratio_min and ratio_max, or type = \"fixed\")");
+    if ((c->given[K_M_RATED_P] || c->given[K_M_PEAK_P]) &&
+        w->motor_rated_power_W > w->motor_peak_power_W) {
+        int k = c->given[K_M_RATED_P] ? K_M_RATED_P : K_M_PEAK_P;
+        return failk(c, LEV_E_INVALID, c->line[k], k,
+                     "rated power %g W is above the peak power %g W",
+                     w->motor_rated_power_W, w->motor_peak_power_W);
+    }
+    if ((c->given[K_SOC_MIN] || c->given[K_SOC_MAX]) &&
+        !(w->soc_min < w->soc_max)) {
+        int k = c->given[K_SOC_MIN] ? K_SOC_MIN : K_SOC_MAX;
+        return failk(c, LEV_E_INVALID, c->line[k], k,
+                     "soc_min %g must be below soc_max %g", w->soc_min,
+                     w->soc_max);
+    }
+    if (w->gearbox == LEV_GEARBOX_CVT &&
+        (c->given[K_GB_RMIN] || c->given[K_GB_RMAX]) &&
+        !(w->ratio_max > w->ratio_min)) {
+        int k = c->given[K_GB_RMAX] ? K_GB_RMAX : K_GB_RMIN;
+        return failk(c, LEV_E_INVALID, c->line[k], k,
+                     "ratio_max %g must be above ratio_min %g for a CVT",
+                     w->ratio_max, w->ratio_min);
+    }
+    if (c->given[K_HEIGHT] && c->num[K_HEIGHT] <= c->num[K_CLEARANCE])
+        return failk(c, LEV_E_INVALID, c->line[K_HEIGHT], K_HEIGHT,
+                     "height %g mm must be above the ground clearance %g mm",
+                     c->num[K_HEIGHT], c->num[K_CLEARANCE]);
+    return LEV_OK;
+}
+
+static int finish(ctx *c)
+{
+    int st;
+    if ((st = check_conflicts(c)))
+        return st;
+    derive_values(c);
+    if ((st = build_tables(c)) || (st = cross_checks(c)))
+        return st;
+    return lev_vehicle_check(&c->work, c->file, c->err);
+}
+
+/* ------------------------------------------------------------------ */
+/* Statements                                                           */
+/* ------------------------------------------------------------------ */
+
+static int section_header(ctx *c, int *sect)
+{
+    int line = c->lineno;
+    c->p++;
+    if (*c->p == '[')
+        return fail_at(c, LEV_E_PARSE, line, "",
+                       "arrays of tables ([[...]]) are not supported");
+    const char *s = c->p;
+    while (*c->p && *c->p != ']' && *c->p != '\n' && *c->p != '\r' &&
+           *c->p != '#')
+        c->p++;
+    if (*c->p != ']')
+        return fail_at(c, LEV_E_PARSE, line, "",
+                       "section header without its closing ']'");
+    const char *e = c->p;
+    c->p++;
+    while (s < e && (*s == ' ' || *s == '\t'))
+        s++;
+    while (e > s && (e[-1] == ' ' || e[-1] == '\t'))
+        e--;
+    char name[64];
+    size_t n = (size_t)(e - s);
+    if (n == 0)
+        return fail_at(c, LEV_E_PARSE, line, "", "empty section name");
+    if (n >= sizeof name)
+        n = sizeof name - 1;
+    memcpy(name, s, n);
+    name[n] = '\0';
+    for (size_t i = 0; i < n; i++)
+        if (!is_bare(name[i]) && name[i] != '.')
+            return fail_at(c, LEV_E_PARSE, line, "",
+                           "invalid section name [%s]", name);
+    int found = find_section(name);
+    if (found < 0)
+        return unknown_section(c, line, name);
+    if (c->section_line[found])
+        return fail_at(c, LEV_E_PARSE, line, "",
+                       "section [%s] appears twice (first on line %d)", name,
+                       c->section_line[found]);
+    c->section_line[found] = line;
+    *sect = found;
+    return end_statement(c, "", "the section header");
+}
+
+static int key_value(ctx *c, int sect)
+{
+    int line = c->lineno;
+    const char *s = c->p;
+    while (is_bare(*c->p))
+        c->p++;
+    char name[96];
+    size_t n = (size_t)(c->p - s);
+    if (n >= sizeof name)
+        return fail_at(c, LEV_E_PARSE, line, "", "key too long: '%.40s...'", s);
+    memcpy(name, s, n);
+    name[n] = '\0';
+    if (sect < 0) {
+        for (int k = 0; k < K_COUNT; k++)
+            if (strcmp(KEYS[k].key, name) == 0)
+                return fail_at(c, LEV_E_PARSE, line, name,
+                               "key '%s' comes before any section header "
+                               "(it belongs in [%s])",
+                               name, SECTION_NAMES[KEYS[k].sect]);
+        return fail_at(c, LEV_E_PARSE, line, name,
+                       "key '%s' comes before any section header", name);
+    }
+    if (*c->p == '.')
+        return fail_at(c, LEV_E_PARSE, line, name,
+                       "dotted keys are not supported: put the key under "
+                       "its [section] header");
+    int key = find_key(sect, name);
+    if (key < 0)
+        return unknown_key(c, line, sect, name);
+    char field[96];
+    key_field(key, field, sizeof field);
+    skip_blank(c);
+    if (*c->p != '=')
+        return fail_at(c, LEV_E_PARSE, line, field,
+                       "expected '=' after the key");
+    c->p++;
+    skip_blank(c);
+    if (at_line_end(c))
+        return fail_at(c, LEV_E_PARSE, line, field,
+                       "missing value after '='");
+    if (c->given[key])
+        return fail_at(c, LEV_E_PARSE, line, field,
+                       "duplicate key (first given on line %d)",
+                       c->line[key]);
+    int st = read_value(c, key, 0);
+    if (!st)
+        st = apply(c, key, line);
+    if (!st)
+        st = end_statement(c, field, "the value");
+    return st;
+}
+
+static int parse_statements(ctx *c, const char *text)
+{
+    c->p = text;
+    c->lineno = 1;
+    if ((unsigned char)c->p[0] == 0xEF && (unsigned char)c->p[1] == 0xBB &&
+        (unsigned char)c->p[2] == 0xBF)
+        c->p += 3;
+    int sect = -1;
+    for (;;) {
+        skip_blank(c);
+        char ch = *c->p;
+        int st;
+        if (ch == '\0')
+            return LEV_OK;
+        if (ch == '#' || ch == '\n' || ch == '\r')
+            st = end_statement(c, "", "a comment");
+        else if (ch == '[')
+            st = section_header(c, &sect);
+        else if (is_bare(ch))
+            st = key_value(c, sect);
+        else if (ch == '"' || ch == '\'')
+            st = fail_at(c, LEV_E_PARSE, c->lineno, "",
+                         "quoted keys are not supported");
+        else if (isprint((unsigned char)ch))
+            st = fail_at(c, LEV_E_PARSE, c->lineno, "",
+                         "unexpected character '%c'", ch);
+        else
+            st = fail_at(c, LEV_E_PARSE, c->lineno, "",
+                         "unexpected byte 0x%02X", (unsigned char)ch);
+        if (st)
+            return st;
+    }
+}
+
+static ctx *ctx_new(const lev_vehicle *base, const char *file,
+                    lev_vehicle_derived *der, lev_error *err)
+{
+    ctx *c = calloc(1, sizeof *c);
+    if (!c)
+        return NULL;
+    c->file = file ? file : "";
+    c->err = err;
+    if (base) {
+        c->base = base;
+    } else {
+        lev_vehicle_default(&c->defbase);
+        c->base = &c->defbase;
+    }
+    memcpy(&c->work, c->base, sizeof c->work);
+    c->der = der;
+    return c;
+}
+
+/* ------------------------------------------------------------------ */
+/* Public entry points                                                  */
+/* ------------------------------------------------------------------ */
+
+int lev_vehicle_parse(const char *text, const char *file, const char *dir,
+                      const lev_vehicle *base, lev_vehicle *out,
+                      lev_vehicle_derived *derived, lev_error *err)
+{
+    if (!text || !out)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "",
+                        "lev_vehicle_parse: no text or no output");
+    lev_vehicle_derived local;
+    lev_vehicle_derived *der = derived ? derived : &local;
+    memset(der, 0, sizeof *der);
+    ctx *c = ctx_new(base, file, der, err);
+    if (!c)
+        return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
+    c->dir = dir;
+    int st = parse_statements(c, text);
+    if (!st)
+        st = finish(c);
+    if (!st)
+        memcpy(out, &c->work, sizeof *out);
+    else
+        memset(der, 0, sizeof *der);
+    free(c);
+    return st;
+}
+
+int lev_vehicle_load(const char *path, const lev_vehicle *base,
+                     lev_vehicle *out, lev_vehicle_derived *derived,
+                     lev_error *err)
+{
+    if (!path)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "no vehicle file path");
+    char *text = NULL;
+    int st = lev_read_file(path, &text, NULL, err);
+    if (st)
+        return st;
+    /* map files are relative to the vehicle file's folder */
+    char dir[1024];
+    const char *slash = strrchr(path, '/');
+    const char *bslash = strrchr(path, '\\');
+    if (bslash && (!slash || bslash > slash))
+        slash = bslash;
+    const char *dirp = NULL;
+    if (slash) {
+        size_t n = slash == path ? 1 : (size_t)(slash - path);
+        if (n < sizeof dir) {
+            memcpy(dir, path, n);
+            dir[n] = '\0';
+            dirp = dir;
+        } else {
+            free(text);
+            return lev_fail(err, LEV_E_INVALID, path, 0, "", "path too long");
+        }
+    }
+    st = lev_vehicle_parse(text, path, dirp, base, out, derived, err);
+    free(text);
+    return st;
+}
+
+int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err)
+{
+    const char *file = "--set";
+    if (!v || !assignment)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "",
+                        "lev_vehicle_set: no vehicle or no assignment");
+    const char *eq = strchr(assignment, '=');
+    if (!eq)
+        return lev_fail(err, LEV_E_PARSE, file, 0, "",
+                        "expected section.key=value, got '%.200s'", assignment);
+    const char *s = assignment, *e = eq;
+    while (s < e && isspace((unsigned char)*s))
+        s++;
+    while (e > s && isspace((unsigned char)e[-1]))
+        e--;
+    char name[128];
+    size_t n = (size_t)(e - s);
+    if (n == 0 || n >= sizeof name)
+        return lev_fail(err, LEV_E_PARSE, file, 0, "",
+                        "expected section.key=value, got '%.200s'", assignment);
+    memcpy(name, s, n);
+    name[n] = '\0';
+    char *dot = strchr(name, '.');
+    if (!dot) {
+        for (int k = 0; k < K_COUNT; k++)
+            if (strcmp(KEYS[k].key, name) == 0)
+                return lev_fail(err, LEV_E_UNKNOWN, file, 0, name,
+                                "the key needs its section: did you mean "
+                                "%s.%s=...?",
+                                SECTION_NAMES[KEYS[k].sect], name);
+        return lev_fail(err, LEV_E_PARSE, file, 0, name,
+                        "expected section.key=value (e.g. "
+                        "vehicle.mass_kg=900)");
+    }
+    *dot = '\0';
+    const char *keyname = dot + 1;
+
+    lev_vehicle_derived der;
+    memset(&der, 0, sizeof der);
+    ctx *c = ctx_new(v, file, &der, err);
+    if (!c)
+        return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
+    c->set_mode = 1;
+    int st = LEV_OK;
+    int sect = find_section(name);
+    int key = -1;
+    if (sect < 0) {
+        st = unknown_section(c, 0, name);
+    } else if ((key = find_key(sect, keyname)) < 0) {
+        st = unknown_key(c, 0, sect, keyname);
+    } else {
+        c->p = eq + 1;
+        c->lineno = 0;
+        skip_blank(c);
+        while (isspace((unsigned char)*c->p))
+            c->p++;
+        if (*c->p == '\0') {
+            st = failk(c, LEV_E_PARSE, 0, key, "missing value after '='");
+        } else {
+            st = read_value(c, key, 1);
+            if (!st)
+                st = apply(c, key, 0);
+            if (!st) {
+                while (isspace((unsigned char)*c->p))
+                    c->p++;
+                if (*c->p)
+                    st = failk(c, LEV_E_PARSE, 0, key,
+                               "unexpected text after the value: '%.40s'",
+                               c->p);
+            }
+        }
+    }
+    if (!st)
+        st = finish(c);
+    if (!st)
+        memcpy(v, &c->work, sizeof *v);
+    free(c);
+    return st;
+}
+
+/* ------------------------------------------------------------------ */
+/* Writing                                                              */
+/* ------------------------------------------------------------------ */
+
+typedef struct wbuf {
+    char *buf;
+    size_t size, len;
+} wbuf;
+
+static void wput(wbuf *w, const char *fmt, ...) LEV_PRINTF(2, 3);
+static void wput(wbuf *w, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *dst = w->buf && w->len < w->size ? w->buf + w->len : NULL;
+    size_t room = dst ? w->size - w->len : 0;
+    int n = vsnprintf(dst, room, fmt, ap);
+    va_end(ap);
+    if (n > 0)
+        w->len += (size_t)n;
+}
+
+/* The fewest significant digits (15 to 17) that read back to x. */
+static void fmt_double(double x, char *out, size_t size)
+{
+    for (int prec = 15; prec <= 17; prec++) {
+        snprintf(out, size, "%.*g", prec, x);
+        if (strtod(out, NULL) == x || prec == 17)
+            return;
+    }
+}
+
+static void put_num(wbuf *w, double x)
+{
+    char s[40];
+    fmt_double(x, s, sizeof s);
+    wput(w, "%s", s);
+}
+
+static void put_key_num(wbuf *w, const char *key, double x,
+                        const char *comment)
+{
+    wput(w, "%s = ", key);
+    put_num(w, x);
+    if (comment && *comment)
+        wput(w, "  # %s", comment);
+    wput(w, "\n");
+}
+
+static void put_string(wbuf *w, const char *s)
+{
+    wput(w, "\"");
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        switch (*p) {
+        case '"': wput(w, "\\\""); break;
+        case '\\': wput(w, "\\\\"); break;
+        case '\b': wput(w, "\\b"); break;
+        case '\t': wput(w, "\\t"); break;
+        case '\n': wput(w, "\\n"); break;
+        case '\f': wput(w, "\\f"); break;
+        case '\r': wput(w, "\\r"); break;
+        default:
+            if (*p < 0x20 || *p == 0x7F)
+                wput(w, "\\u%04X", (unsigned)*p);
+            else
+                wput(w, "%c", (char)*p);
+        }
+    }
+    wput(w, "\"");
+}
+
+static void put_list(wbuf *w, const double *d, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (i)
+            wput(w, ", ");
+        put_num(w, d[i]);
+    }
+}
+
+static void put_array(wbuf *w, const char *key, const double *d, int n)
+{
+    wput(w, "%s = [", key);
+    if (n <= 8) {
+        put_list(w, d, n);
+        wput(w, "]\n");
+        return;
+    }
+    for (int i = 0; i < n; i += 6) {
+        wput(w, "\n    ");
+        put_list(w, d + i, n - i < 6 ? n - i : 6);
+        wput(w, ",");
+    }
+    wput(w, "\n]\n");
+}
+
+static void put_map(wbuf *w, const char *key, const lev_table2 *t,
+                    const char *xkey, const char *ykey)
+{
+    wput(w, "%s = [  # %d rows (%s) x %d columns (%s)\n", key, t->nx, xkey,
+         t->ny, ykey);
+    for (int i = 0; i < t->nx; i++) {
+        wput(w, "    [");
+        put_list(w, t->z + i * t->ny, t->ny);
+        wput(w, "],\n");
+    }
+    wput(w, "]\n");
+}
+
+size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size)
+{
+    wbuf w = {buf, size, 0};
+    if (buf && size)
+        buf[0] = '\0';
+    char c1[64];
+
+    wput(&w, "# levsim vehicle file, written by levsim %s.\n", LEVSIM_VERSION);
+    wput(&w, "# Every key is given, so this file reproduces the vehicle "
+             "exactly whatever\n# base it is loaded over.  Keys, units and "
+             "rules: docs/vehicle-file.md.\n");
+
+    wput(&w, "\n[vehicle]\nname = ");
+    put_string(&w, v->name);
+    wput(&w, "\n");
+    put_key_num(&w, "mass_kg", v->mass_kg, "test mass: kerb + driver");
+    put_key_num(&w, "apparent_mass_coef", v->apparent_mass_coef, "C_at");
+    put_key_num(&w, "wheel_inertia_kgm2", v->wheel_inertia_kgm2,
+                "all wheels; > 0 replaces C_at");
+    put_key_num(&w, "driving_axle_share", v->driving_axle_share,
+                "weight share of the driving axle");
+    put_key_num(&w, "rolling_coef", v->rolling_coef, "K_r");
+    put_key_num(&w, "rolling_radius_m", v->rolling_radius_m, "r_d");
+    put_key_num(&w, "frontal_area_m2", v->frontal_area_m2, "A_f");
+    put_key_num(&w, "drag_coef", v->drag_coef, "C_x");
+    snprintf(c1, sizeof c1, "%.6g km/h; 0: no governor",
+             v->max_speed_mps * KMH_PER_MPS);
+    put_key_num(&w, "max_speed_mps", v->max_speed_mps, c1);
+
+    wput(&w, "\n[environment]\n");
+    put_key_num(&w, "air_density_kgpm3", v->air_density_kgpm3, "rho");
+    put_key_num(&w, "gravity_mps2", v->gravity_mps2, "g");
+    snprintf(c1, sizeof c1, "%.6g %%", tan(v->grade_rad) * 100.0);
+    put_key_num(&w, "grade_rad", v->grade_rad, c1);
+
+    wput(&w, "\n[driveline]\n");
+    put_key_num(&w, "final_drive_ratio", v->final_drive_ratio, "tau_fd");
+    put_key_num(&w, "final_drive_eff", v->final_drive_eff, "eta_fd");
+
+    wput(&w, "\n[gearbox]\ntype = ");
+    put_string(&w, v->gearbox == LEV_GEARBOX_CVT     ? "cvt"
+                   : v->gearbox == LEV_GEARBOX_FIXED ? "fixed"
+                                                     : "unknown");
+    wput(&w, "\n");
+    put_key_num(&w, "ratio_min", v->ratio_min, "tau_g; the ratio if fixed");
+    put_key_num(&w, "ratio_max", v->ratio_max, NULL);
+    wput(&w, "ratio_count = %d  # admissible ratios, equally spaced\n",
+         v->ratio_count);
+    put_array(&w, "map_speed_radps", v->cvt_map.x, v->cvt_map.nx);
+    put_array(&w, "map_power_W", v->cvt_map.y, v->cvt_map.ny);
+    put_map(&w, "map_ratio", &v->cvt_map, "map_speed_radps", "map_power_W");
+    put_array(&w, "eff_ratio", v->gearbox_eff.x, v->gearbox_eff.n);
+    put_array(&w, "eff", v->gearbox_eff.y, v->gearbox_eff.n);
+
+    wput(&w, "\n[motor]\n");
+    put_key_num(&w, "peak_power_W", v->motor_peak_power_W, NULL);
+    put_key_num(&w, "rated_power_W", v->motor_rated_power_W, "continuous");
+    put_key_num(&w, "peak_torque_Nm", v->motor_peak_torque_Nm, NULL);
+    snprintf(c1, sizeof c1, "%.6g rpm",
+             v->motor_max_speed_radps / RPM_TO_RADPS);
+    put_key_num(&w, "max_speed_radps", v->motor_max_speed_radps, c1);
+    put_key_num(&w, "inertia_kgm2", v->motor_inertia_kgm2, "rotor");
+    put_array(&w, "torque_speed_radps", v->motor_peak_torque.x,
+              v->motor_peak_torque.n);
+    put_array(&w, "torque_peak_Nm", v->motor_peak_torque.y,
+              v->motor_peak_torque.n);
+    put_array(&w, "eff_torque_Nm", v->motor_eff.x, v->motor_eff.nx);
+    put_array(&w, "eff_speed_radps", v->motor_eff.y, v->motor_eff.ny);
+    put_map(&w, "eff", &v->motor_eff, "eff_torque_Nm", "eff_speed_radps");
+    wput(&w, "derate = ");
+    put_string(&w, v->derate == LEV_DERATE_TIMER  ? "timer"
+                   : v->derate == LEV_DERATE_NONE ? "none"
+                                                  : "unknown");
+    wput(&w, "\n");
+    put_key_num(&w, "derate_after_s", v->derate_after_s,
+                "time at peak before the derate");
+    put_key_num(&w, "derate_recovery", v->derate_recovery,
+                "timer decrease per second off peak");
+
+    wput(&w, "\n[inverter]\n");
+    put_key_num(&w, "eff", v->inverter_eff, "eta_inv");
+    wput(&w, "\n[aux]\n");
+    put_key_num(&w, "power_W", v->aux_power_W, "auxiliaries");
+
+    wput(&w, "\n[battery]\n");
+    put_key_num(&w, "capacity_Ah", v->capacity_Ah, NULL);
+    put_array(&w, "soc_ocv", v->battery_ocv.x, v->battery_ocv.n);
+    put_array(&w, "ocv_V", v->battery_ocv.y, v->battery_ocv.n);
+    put_array(&w, "soc_r", v->battery_r.x, v->battery_r.n);
+    put_array(&w, "r_ohm", v->battery_r.y, v->battery_r.n);
+    put_key_num(&w, "soc_min", v->soc_min, "a run stops here");
+    put_key_num(&w, "soc_max", v->soc_max, "no regeneration at or above");
+    return w.len;
+}
+
+/* ------------------------------------------------------------------ */
+/* 2-D map CSV                                                          */
+/* ------------------------------------------------------------------ */
+
+static int csv_field_number(const char *s, const char *e, const char *file,
+                            int line, int col, double *x, lev_error *err)
+{
+    while (s < e && (*s == ' ' || *s == '\t'))
+        s++;
+    while (e > s && (e[-1] == ' ' || e[-1] == '\t'))
+        e--;
+    char field[32];
+    snprintf(field, sizeof field, "column %d", col);
+    size_t len = (size_t)(e - s);
+    if (len == 0)
+        return lev_fail(err, LEV_E_PARSE, file, line, field, "empty field");
+    int r = scan_number(s, len, x);
+    if (r == 1)
+        return lev_fail(err, LEV_E_PARSE, file, line, field,
+                        "expected a number, got '%.*s'",
+                        len > 40 ? 40 : (int)len, s);
+    if (r == 2)
+        return lev_fail(err, LEV_E_INVALID, file, line, field,
+                        "NaN is not allowed");
+    if (r == 3)
+        return lev_fail(err, LEV_E_INVALID, file, line, field,
+                        "infinite or beyond the range of a double");
+    return LEV_OK;
+}
+
+static int csv2_parse(const char *text, const char *file, lev_table2 *t,
+                      int *row_line, int *head_line, lev_error *err)
+{
+    if (!file)
+        file = "";
+    lev_table2 *m = calloc(1, sizeof *m);
+    if (!m)
+        return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
+    const char *p = text;
+    if ((unsigned char)p[0] == 0xEF && (unsigned char)p[1] == 0xBB &&
+        (unsigned char)p[2] == 0xBF)
+        p += 3;
+    int line = 0, header = 0, st = LEV_OK;
+    while (*p && !st) {
+        line++;
+        const char *ls = p;
+        while (*p && *p != '\n')
+            p++;
+        const char *le = p;
+        if (*p == '\n')
+            p++;
+        if (le > ls && le[-1] == '\r')
+            le--;
+        const char *q = ls;
+        while (q < le && (*q == ' ' || *q == '\t'))
+            q++;
+        if (q == le || *q == '#')
+            continue;
+        int col = 1;
+        if (!header) {
+            /* the label: anything, optionally "quoted" */
+            if (*q == '"') {
+                q++;
+                while (q < le && !(*q == '"' && (q + 1 >= le || q[1] != '"')))
+                    q += *q == '"' ? 2 : 1;
+                if (q >= le) {
+                    st = lev_fail(err, LEV_E_PARSE, file, line, "column 1",
+                                  "unterminated quoted label");
+                    break;
+                }
+                q++;
+            }
+            while (q < le && *q != ',')
+                q++;
+            if (q >= le) {
+                st = lev_fail(err, LEV_E_PARSE, file, line, "",
+                              "header row needs a label then the y axis: "
+                              "label,y1,y2,...");
+                break;
+            }
+            while (q < le && !st) {
+                const char *fs = ++q;
+                while (q < le && *q != ',')
+                    q++;
+                col++;
+                if (m->ny == LEV_TABLE2_MAX) {
+                    st = lev_fail(err, LEV_E_RANGE, file, line, "",
+                                  "too many columns: at most %d y values",
+                                  LEV_TABLE2_MAX);
+                    break;
+                }
+                double y = 0.0;
+                st = csv_field_number(fs, q, file, line, col, &y, err);
+                if (!st && m->ny > 0 && !(y > m->y[m->ny - 1])) {
+                    char f[32];
+                    snprintf(f, sizeof f, "column %d", col);
+                    st = lev_fail(err, LEV_E_INVALID, file, line, f,
+                                  "y axis must be strictly increasing: %.17g "
+                                  "is not above %.17g",
+                                  y, m->y[m->ny - 1]);
+                }
+                if (!st)
+                    m->y[m->ny++] = y;
+            }
+            header = 1;
+            if (head_line)
+                *head_line = line;
+            continue;
+        }
+        if (m->nx == LEV_TABLE2_MAX) {
+            st = lev_fail(err, LEV_E_RANGE, file, line, "",
+                          "too many rows: at most %d", LEV_TABLE2_MAX);
+            break;
+        }
+        int nf = 0;
+        double rowv[LEV_TABLE2_MAX + 1];
+        const char *fs = q;
+        for (;;) {
+            const char *fe = fs;
+            while (fe < le && *fe != ',')
+                fe++;
+            if (nf == m->ny + 1) {
+                st = lev_fail(err, LEV_E_PARSE, file, line, "",
+                              "ragged row: more than the %d values of the "
+                              "header (x and %d z values)",
+                              m->ny + 1, m->ny);
+                break;
+            }
+            st = csv_field_number(fs, fe, file, line, nf + 1, &rowv[nf], err);
+            if (st)
+                break;
+            nf++;
+            if (fe >= le)
+                break;
+            fs = fe + 1;
+        }
+        if (st)
+            break;
+        if (nf != m->ny + 1) {
+            st = lev_fail(err, LEV_E_PARSE, file, line, "",
+                          "ragged row: %d values, the header has %d (x and "
+                          "%d z values)",
+                          nf, m->ny + 1, m->ny);
+            break;
+        }
+        if (m->nx > 0 && !(rowv[0] > m->x[m->nx - 1])) {
+            st = lev_fail(err, LEV_E_INVALID, file, line, "column 1",
+                          "x axis must be strictly increasing: %.17g is not "
+                          "above %.17g",
+                          rowv[0], m->x[m->nx - 1]);
+            break;
+        }
+        if (row_line)
+            row_line[m->nx] = line;
+        m->x[m->nx] = rowv[0];
+        for (int j = 0; j < m->ny; j++)
+            m->z[m->nx * m->ny + j] = rowv[j + 1];
+        m->nx++;
+    }
+    if (!st && !header)
+        st = lev_fail(err, LEV_E_PARSE, file, 0, "",
+                      "no header row: expected label,y1,y2,...");
+    else if (!st && m->nx == 0)
+        st = lev_fail(err, LEV_E_PARSE, file, line, "",
+                      "no data rows after the header");
+    if (!st)
+        memcpy(t, m, sizeof *t);
+    free(m);
+    return st;
+}
+
+int lev_table2_parse_csv(const char *text, const char *file, lev_table2 *t,
+                         lev_error *err)
+{
+    if (!text || !t)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "",
+                        "lev_table2_parse_csv: no text or no table");
+    return csv2_parse(text, file, t, NULL, NULL, err);
+}
+
+size_t lev_table2_format_csv(const lev_table2 *t, const char *corner_label,
+                             char *buf, size_t size)
+{
+    wbuf w = {buf, size, 0};
+    if (buf && size)
+        buf[0] = '\0';
+    const char *label = corner_label ? corner_label : "x";
+    if (strpbrk(label, ",\"\r\n") || label[0] == '#' || label[0] == ' ') {
+        wput(&w, "\"");
+        for (const char *p = label; *p; p++) {
+            if (*p == '"')
+                wput(&w, "\"\"");
+            else
+                wput(&w, "%c", *p);
+        }
+        wput(&w, "\"");
+    } else {
+        wput(&w, "%s", label);
+    }
+    for (int j = 0; j < t->ny; j++) {
+        wput(&w, ",");
+        put_num(&w, t->y[j]);
+    }
+    wput(&w, "\n");
+    for (int i = 0; i < t->nx; i++) {
+        put_num(&w, t->x[i]);
+        for (int j = 0; j < t->ny; j++) {
+            wput(&w, ",");
+            put_num(&w, t->z[i * t->ny + j]);
+        }
+        wput(&w, "\n");
+    }
+    return w.len;
+}

@@ -1,0 +1,22 @@
+# Every tests/test_*.c is one test program; its name is the file's stem.
+file(GLOB LEVSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(src ${LEVSIM_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE ${LEVSIM_WARNINGS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE levsim)
+  target_compile_definitions(${name} PRIVATE
+    LEVSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    LEVSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+endforeach()
+
+# Command-line tests: each tests/cli/*.sh runs the levsim binary.
+file(GLOB LEVSIM_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(script ${LEVSIM_CLI_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME cli_${name}
+           COMMAND sh ${script} $<TARGET_FILE:levsim-cli> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR})
+endforeach()

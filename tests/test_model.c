@@ -1,0 +1,430 @@
+/* The per-step model against hand calculations and invariants. */
+#include "check.h"
+#include "levsim/levsim.h"
+
+#include <stdlib.h>
+
+#define NMAX 4000
+static lev_vehicle veh;
+static lev_model model;
+static lev_step steps[NMAX];
+static double speed[NMAX], grade[NMAX];
+
+/* Runs the current `veh` on speed[0..n) (grade[] when use_grade). */
+static int run(size_t n, int use_grade, double soc0, lev_summary *sum,
+               lev_error *err)
+{
+    lev_cycle c = {.name = "test", .dt_s = 1.0, .n = n, .speed_mps = speed,
+                   .grade_rad = use_grade ? grade : NULL};
+    lev_run_options o;
+    lev_run_options_default(&o);
+    o.soc0 = soc0;
+    if (lev_model_init(&model, &veh, err))
+        return -1;
+    return lev_run(&model, &c, &o, steps, sum, err);
+}
+
+/* Gearbox efficiency of the default vehicle: 0.98 at 2 to 0.97 at 4.5. */
+static double eta_g_default(double ratio) { return 0.98 - 0.01 * (ratio - 2.0) / 2.5; }
+
+/* Checks one traction step against the chain written out by hand. */
+static void check_traction_step(const lev_step *s, double v, double a,
+                                double alpha, double soc_before, double dt)
+{
+    const double m = 898.0, g = 9.81, kr = 0.006, rho = 1.25, af = 2.14,
+                 cx = 0.65, r = 0.257, tfd = 3.6, efd = 0.97, inv = 0.95;
+    double f_roll = m * g * kr * cos(alpha);
+    double f_grade = m * g * sin(alpha);
+    double f_aero = 0.5 * rho * af * cx * v * v;
+    double f_in = m * 1.05 * a;
+    double f = f_roll + f_grade + f_aero + f_in;
+    CHECK_NEAR(s->f_roll_N, f_roll, 1e-9);
+    CHECK_NEAR(s->f_grade_N, f_grade, 1e-9);
+    CHECK_NEAR(s->f_aero_N, f_aero, 1e-9);
+    CHECK_NEAR(s->f_inertia_N, f_in, 1e-9);
+    CHECK_NEAR(s->p_wheel_W, f * v, 1e-6);
+    /* speeds through the driveline */
+    CHECK_NEAR(s->omega_wheel_radps, v / r, 1e-9);
+    CHECK_NEAR(s->omega_fd_radps, v / r * tfd, 1e-9);
+    double tg = s->ratio_gearbox;
+    /* an admissible ratio: 2 + k * (2.5 / 12) */
+    double k = (tg - 2.0) / (2.5 / 12.0);
+    CHECK_NEAR(k, floor(k + 0.5), 1e-9);
+    CHECK_NEAR(s->eff_gearbox, eta_g_default(tg), 1e-12);
+    CHECK_NEAR(s->omega_motor_radps, v / r * tfd * tg, 1e-9);
+    /* torques divided by ratio and efficiency stage by stage */
+    double t_req = f * r / (tfd * efd) / (tg * eta_g_default(tg));
+    CHECK_NEAR(s->torque_req_Nm, t_req, 1e-9);
+    CHECK_NEAR(s->torque_motor_Nm, t_req, 1e-9);
+    double p_mech = t_req * v / r * tfd * tg;
+    CHECK_NEAR(s->p_motor_mech_W, p_mech, 1e-6);
+    /* efficiency as read from the map, divided when motoring */
+    double eta_m = lev_table2_eval(&veh.motor_eff, t_req, v / r * tfd * tg, NULL);
+    CHECK_NEAR(s->eff_motor, eta_m, 1e-12);
+    CHECK_NEAR(s->p_motor_elec_W, p_mech / eta_m, 1e-6);
+    double p_batt = (p_mech / eta_m + 200.0) / inv;
+    CHECK_NEAR(s->p_battery_W, p_batt, 1e-6);
+    /* battery: OCV*I = P + R I^2 with the tables at the SOC before */
+    double ocv = lev_table1_eval(&veh.battery_ocv, soc_before, NULL);
+    double res = lev_table1_eval(&veh.battery_r, soc_before, NULL);
+    double i = (ocv - sqrt(ocv * ocv - 4.0 * res * p_batt)) / (2.0 * res);
+    CHECK_NEAR(s->current_A, i, 1e-9);
+    CHECK_NEAR(ocv * s->current_A - res * s->current_A * s->current_A, p_batt, 1e-6);
+    CHECK_NEAR(s->soc, soc_before - i * dt / (3600.0 * 140.0), 1e-15);
+}
+
+static void constant_speed_flat(void)
+{
+    lev_vehicle_default(&veh);
+    size_t n = 20;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 10.0;
+    lev_summary s;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    /* the first step is the initial point: no time passes, SOC unchanged */
+    check_traction_step(&steps[0], 10.0, 0.0, 0.0, 1.0, 0.0);
+    check_traction_step(&steps[7], 10.0, 0.0, 0.0, steps[6].soc, 1.0);
+    /* hand value of the road load: 52.857 + 86.944 N */
+    CHECK_NEAR(steps[5].f_total_N, 898.0 * 9.81 * 0.006 + 0.5 * 1.25 * 2.14 * 0.65 * 100.0,
+               1e-9);
+    CHECK_NEAR(steps[5].f_total_N, 139.80, 0.01);
+    CHECK_NEAR(s.distance_m, 190.0, 1e-9); /* 19 intervals of 1 s */
+    CHECK_NEAR(s.duration_s, 19.0, 0.0);
+    /* SOC falls monotonically under traction */
+    for (size_t i = 1; i < n; i++)
+        CHECK(steps[i].soc < steps[i - 1].soc);
+}
+
+static void constant_speed_grade(void)
+{
+    lev_vehicle_default(&veh);
+    size_t n = 10;
+    double alpha = atan(0.05); /* 5 % */
+    for (size_t i = 0; i < n; i++) {
+        speed[i] = 8.0;
+        grade[i] = alpha;
+    }
+    lev_summary s;
+    CHECK_INT(run(n, 1, 0.8, &s, NULL), LEV_OK);
+    check_traction_step(&steps[3], 8.0, 0.0, alpha, steps[2].soc, 1.0);
+    CHECK_NEAR(steps[3].f_grade_N, 898.0 * 9.81 * 0.05 / sqrt(1.0025), 1e-9);
+    /* the vehicle's constant grade is used when the cycle has none */
+    veh.grade_rad = alpha;
+    CHECK_INT(run(n, 0, 0.8, &s, NULL), LEV_OK);
+    CHECK_NEAR(steps[3].f_grade_N, 898.0 * 9.81 * 0.05 / sqrt(1.0025), 1e-9);
+}
+
+static void constant_acceleration(void)
+{
+    lev_vehicle_default(&veh);
+    size_t n = 12;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 0.5 * (double)i; /* 0.5 m/s2 */
+    lev_summary s;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    /* zero acceleration at the first step, the derivative after it */
+    CHECK_NEAR(steps[0].accel_mps2, 0.0, 0.0);
+    CHECK_NEAR(steps[0].f_inertia_N, 0.0, 0.0);
+    for (size_t i = 1; i < n; i++) {
+        CHECK_NEAR(steps[i].accel_mps2, 0.5, 1e-12);
+        CHECK_NEAR(steps[i].f_inertia_N, 898.0 * 1.05 * 0.5, 1e-9);
+        check_traction_step(&steps[i], speed[i], 0.5, 0.0, steps[i - 1].soc, 1.0);
+    }
+    /* a cycle starting at speed: still no inertia at the first step */
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 5.0 + 0.5 * (double)i;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    CHECK_NEAR(steps[0].f_inertia_N, 0.0, 0.0);
+    CHECK_NEAR(steps[1].f_inertia_N, 898.0 * 1.05 * 0.5, 1e-9);
+}
+
+static void inertia_from_components(void)
+{
+    lev_vehicle_default(&veh);
+    veh.wheel_inertia_kgm2 = 2.0;
+    veh.motor_inertia_kgm2 = 0.01;
+    size_t n = 6;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 1.0 * (double)i;
+    lev_summary s;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    /* M_at = m + (I_w + I_m (tau_fd tau_g)^2) / r^2 */
+    double tg = steps[3].ratio_gearbox, r = 0.257;
+    double mat = 898.0 + (2.0 + 0.01 * pow(3.6 * tg, 2)) / (r * r);
+    CHECK_NEAR(steps[3].f_inertia_N, mat * 1.0, 1e-9);
+}
+
+static void braking_split(void)
+{
+    lev_vehicle_default(&veh);
+    /* hold 40 km/h, then brake at 1 m/s2 (well within the motor's torque) */
+    size_t n = 20;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = i < 10 ? 11.0 : 11.0 - 0.3 * (double)(i - 9);
+    lev_summary s;
+    CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+    const lev_step *b = &steps[12];
+    CHECK(b->f_total_N < 0.0);
+    double tau = 3.6 * b->ratio_gearbox, eta = 0.97 * b->eff_gearbox;
+    /* only the driving axle's 54 % goes through the driveline, and the
+     * efficiencies multiply on the way back */
+    double t_req = 0.54 * b->f_total_N * 0.257 * eta / tau;
+    CHECK_NEAR(b->torque_req_Nm, t_req, 1e-9);
+    CHECK(fabs(t_req) < fabs(b->torque_peak_Nm));
+    CHECK_NEAR(b->torque_motor_Nm, t_req, 1e-9);
+    /* the driven axle brakes by friction */
+    CHECK_NEAR(b->f_friction_N, 0.46 * b->f_total_N, 1e-9);
+    /* generating: electrical = mechanical * efficiency, battery charged */
+    CHECK_NEAR(b->p_motor_elec_W, b->p_motor_mech_W * b->eff_motor, 1e-9);
+    CHECK(b->current_A < 0.0);
+    CHECK(steps[12].soc > steps[11].soc);
+
+    /* hard braking: the motor's peak torque caps regeneration, the friction
+     * brake on the driving axle takes Delta T */
+    for (size_t i = 0; i < n; i++)
+        speed[i] = i < 10 ? 13.8 : fmax(0.0, 13.8 - 3.0 * (double)(i - 9));
+    CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+    b = &steps[10];
+    CHECK(b->flags & LEV_F_FRICTION);
+    CHECK_NEAR(b->torque_motor_Nm, b->torque_peak_Nm, 1e-9);
+    CHECK_NEAR(b->torque_friction_Nm, b->torque_req_Nm - b->torque_motor_Nm, 1e-9);
+    CHECK(b->torque_friction_Nm < 0.0);
+    CHECK(b->speed_mps == speed[10]); /* braking never misses the trace */
+}
+
+static void regen_blocked_when_full(void)
+{
+    lev_vehicle_default(&veh);
+    size_t n = 3;
+    speed[0] = 10.0;
+    speed[1] = 9.0;
+    speed[2] = 8.0;
+    lev_summary s;
+    /* braking at SOC 1: the battery cannot take the charge */
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    CHECK(steps[1].flags & LEV_F_REGEN_BLOCKED);
+    CHECK_NEAR(steps[1].torque_motor_Nm, 0.0, 0.0);
+    CHECK_NEAR(steps[1].f_friction_N, steps[1].f_total_N, 1e-9);
+    CHECK(steps[1].soc <= 1.0);
+    /* below full it regenerates */
+    CHECK_INT(run(n, 0, 0.99, &s, NULL), LEV_OK);
+    CHECK(!(steps[1].flags & LEV_F_REGEN_BLOCKED));
+    CHECK(steps[1].torque_motor_Nm < 0.0);
+    CHECK(steps[1].soc > 0.99);
+    CHECK_INT(s.n_regen_blocked, 0);
+}
+
+static void zero_speed_costs_only_aux(void)
+{
+    lev_vehicle_default(&veh);
+    size_t n = 100;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 0.0;
+    lev_summary s;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    for (size_t i = 0; i < n; i++) {
+        CHECK_NEAR(steps[i].p_motor_mech_W, 0.0, 0.0);
+        CHECK_NEAR(steps[i].p_battery_W, 200.0 / 0.95, 1e-9);
+    }
+    CHECK_NEAR(s.e_wheel_pos_J, 0.0, 0.0);
+    CHECK_NEAR(s.e_wheel_neg_J, 0.0, 0.0);
+    CHECK_NEAR(s.loss_motor_J + s.loss_driveline_J + s.loss_friction_J, 0.0, 0.0);
+    CHECK_NEAR(s.e_battery_J, 99.0 * 200.0 / 0.95, 1e-6); /* 99 s */
+    CHECK_NEAR(s.battery_Wh_per_km, 0.0, 0.0); /* no distance: reported 0 */
+}
+
+static void battery_power_limit(void)
+{
+    /* a pack whose OCV^2/4R (72^2 / 4 / 2 = 648 W) is far below the demand */
+    lev_vehicle_default(&veh);
+    for (int i = 0; i < veh.battery_r.n; i++)
+        veh.battery_r.y[i] = 2.0;
+    size_t n = 30;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 0.8 * (double)i;
+    lev_summary s;
+    int rc = run(n, 0, 1.0, &s, NULL);
+    CHECK_INT(rc, LEV_OK);
+    CHECK(s.n_batt_limit > 0);
+    CHECK(s.n_trace_miss > 0);
+    for (size_t i = 0; i < n; i++) {
+        CHECK(isfinite(steps[i].current_A));
+        CHECK(steps[i].p_battery_W <= steps[i].p_battery_max_W * (1.0 + 1e-9));
+        /* the current never passes OCV / 2R, the maximum-power current */
+        CHECK(steps[i].current_A <= steps[i].ocv_V / (2.0 * steps[i].r_ohm) + 1e-9);
+    }
+    /* at the achieved speed the chain is exactly at or below the limit */
+    CHECK_NEAR(steps[n - 1].p_battery_W, steps[n - 1].p_battery_max_W,
+               1e-3 * steps[n - 1].p_battery_max_W);
+    /* the audit still closes */
+    CHECK(fabs(s.audit_residual_pct) < 1e-6);
+}
+
+static void derate_after_ten_seconds(void)
+{
+    /* 25 % grade at 20 km/h needs 12.2 kW, more than the 12 kW peak: the
+     * motor works at its limit and is derated to 6.3 kW after 10 s */
+    lev_vehicle_default(&veh);
+    size_t n = 30;
+    for (size_t i = 0; i < n; i++) {
+        speed[i] = 20.0 / 3.6;
+        grade[i] = atan(0.25);
+    }
+    lev_summary s;
+    CHECK_INT(run(n, 1, 1.0, &s, NULL), LEV_OK);
+    /* step 0 is the initial point; steps 1..10 are the 10 s at peak */
+    for (size_t i = 0; i <= 10; i++) {
+        CHECK(!(steps[i].flags & LEV_F_DERATED));
+        CHECK(steps[i].flags & LEV_F_TORQUE_LIMIT);
+        CHECK_NEAR(fabs(steps[i].torque_motor_Nm), fabs(steps[i].torque_peak_Nm),
+                   1e-6 * fabs(steps[i].torque_peak_Nm));
+        CHECK(steps[i].p_motor_mech_W <= 12000.0 * (1.0 + 1e-9));
+    }
+    /* at this low speed the CVT is at 4.5 and the limit is the 37 N m of
+     * the constant-torque range; derated it is 37 * 6.3 / 12 N m */
+    CHECK_NEAR(steps[2].torque_motor_Nm, 37.0, 1e-6);
+    for (size_t i = 11; i < n; i++) {
+        CHECK(steps[i].flags & LEV_F_DERATED);
+        CHECK(steps[i].p_motor_mech_W <= 6300.0 * (1.0 + 1e-6));
+        CHECK_NEAR(steps[i].torque_motor_Nm, 37.0 * 6.3 / 12.0, 1e-4);
+    }
+    CHECK_NEAR(s.derate_time_s, 19.0, 0.0);
+    /* recovery: after the grade ends, time below the limit empties the
+     * budget at 1 s per s and lifts the derate */
+    for (size_t i = 0; i < n; i++)
+        grade[i] = i < 15 ? atan(0.25) : 0.0;
+    CHECK_INT(run(n, 1, 1.0, &s, NULL), LEV_OK);
+    CHECK(steps[14].flags & LEV_F_DERATED);
+    CHECK(!(steps[n - 1].flags & LEV_F_DERATED));
+    CHECK_NEAR(steps[n - 1].peak_timer_s, 0.0, 0.0);
+}
+
+static void governed_top_speed(void)
+{
+    lev_vehicle_default(&veh);
+    size_t n = 120;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = fmin(0.7 * (double)i, 80.0 / 3.6);
+    lev_summary s;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    double vmax = 0.0;
+    for (size_t i = 0; i < n; i++)
+        vmax = fmax(vmax, steps[i].speed_mps);
+    CHECK(vmax <= 50.0 / 3.6 * (1.0 + 1e-9));
+    CHECK(vmax >= 50.0 / 3.6 * 0.999);
+    CHECK(s.n_speed_limit > 0);
+    CHECK_NEAR(s.speed_deficit_max_mps, 30.0 / 3.6, 0.01);
+    /* with no governor the same motor goes faster */
+    veh.max_speed_mps = 0.0;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    vmax = 0.0;
+    for (size_t i = 0; i < n; i++)
+        vmax = fmax(vmax, steps[i].speed_mps);
+    CHECK(vmax > 60.0 / 3.6);
+}
+
+static void depletion(void)
+{
+    lev_vehicle_default(&veh);
+    veh.capacity_Ah = 0.05;
+    size_t n = 600;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 10.0;
+    lev_summary s;
+    lev_error err;
+    int rc = run(n, 0, 1.0, &s, &err);
+    CHECK_INT(rc, LEV_E_DEPLETED);
+    CHECK(s.depleted);
+    CHECK(s.steps < n);
+    CHECK(s.soc_final <= 0.0);
+    CHECK(s.soc_final > -0.2); /* one step past the floor at most */
+    CHECK_CONTAINS(err.message, "SOC floor");
+    CHECK_CONTAINS(err.message, "t = ");
+}
+
+static void bad_inputs(void)
+{
+    lev_error err;
+    lev_vehicle_default(&veh);
+    veh.mass_kg = -5.0;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "vehicle.mass_kg");
+    lev_vehicle_default(&veh);
+    veh.inverter_eff = 1.2;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "inverter.eff");
+    lev_vehicle_default(&veh);
+    veh.motor_eff.z[17] = 1.5;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "motor.eff");
+    lev_vehicle_default(&veh);
+    veh.cvt_map.x[3] = veh.cvt_map.x[2];
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "gearbox.map_ratio");
+    CHECK_CONTAINS(err.message, "strictly increasing");
+    lev_vehicle_default(&veh);
+    veh.motor_rated_power_W = 20000.0;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "motor.rated_power_W");
+    lev_vehicle_default(&veh);
+    veh.driving_axle_share = 0.0;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    veh.driving_axle_share = NAN;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+
+    /* non-finite or negative step input */
+    lev_vehicle_default(&veh);
+    lev_model_init(&model, &veh, NULL);
+    lev_state st;
+    lev_state_init(&model, &st, 1.0);
+    lev_step out;
+    CHECK_INT(lev_step_advance(&model, &st, NAN, 0.0, 1.0, &out), LEV_E_INVALID);
+    CHECK_INT(lev_step_advance(&model, &st, -1.0, 0.0, 1.0, &out), LEV_E_INVALID);
+    CHECK_INT(lev_step_advance(&model, &st, 1.0, INFINITY, 1.0, &out), LEV_E_INVALID);
+    CHECK_INT(lev_step_advance(&model, &st, 1.0, 0.0, 0.0, &out), LEV_E_INVALID);
+    CHECK_NEAR(st.soc, 1.0, 0.0); /* rejected steps change nothing */
+
+    /* a run with a bad SOC or an empty cycle */
+    lev_summary s;
+    CHECK_INT(run(10, 0, 1.5, &s, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "soc0");
+    CHECK_INT(run(0, 0, 1.0, &s, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "no samples");
+    speed[3] = NAN;
+    CHECK_INT(run(10, 0, 1.0, &s, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "sample 4");
+}
+
+static void stall_on_a_wall(void)
+{
+    /* 80 % grade (38.7 deg): beyond the motor even at standstill */
+    lev_vehicle_default(&veh);
+    size_t n = 5;
+    for (size_t i = 0; i < n; i++) {
+        speed[i] = 2.0;
+        grade[i] = 0.67;
+    }
+    lev_summary s;
+    CHECK_INT(run(n, 1, 1.0, &s, NULL), LEV_OK);
+    CHECK(s.n_stall > 0);
+    for (size_t i = 0; i < n; i++)
+        CHECK_NEAR(steps[i].speed_mps, 0.0, 1e-9);
+}
+
+int main(void)
+{
+    constant_speed_flat();
+    constant_speed_grade();
+    constant_acceleration();
+    inertia_from_components();
+    braking_split();
+    regen_blocked_when_full();
+    zero_speed_costs_only_aux();
+    battery_power_limit();
+    derate_after_ten_seconds();
+    governed_top_speed();
+    depletion();
+    bad_inputs();
+    stall_on_a_wall();
+    return CHECK_DONE();
+}

@@ -1,0 +1,174 @@
+/* Whole runs on the built-in cycles: trace following, the energy audit on
+ * every cycle, the thesis's ECE-15 observations, and golden summaries. */
+#include "check.h"
+#include "levsim/levsim.h"
+
+#include <stdlib.h>
+
+static lev_model model;
+
+static lev_step *run_cycle(const char *preset, const char *cycle,
+                           lev_cycle *c, lev_summary *s)
+{
+    lev_vehicle v;
+    lev_error err;
+    CHECK_INT(lev_vehicle_preset(preset, &v, &err), LEV_OK);
+    CHECK_INT(lev_model_init(&model, &v, &err), LEV_OK);
+    CHECK_INT(lev_cycle_builtin(cycle, 1.0, c, &err), LEV_OK);
+    lev_step *steps = calloc(c->n, sizeof *steps);
+    CHECK(steps != NULL);
+    int rc = lev_run(&model, c, NULL, steps, s, &err);
+    CHECK_INT(rc, LEV_OK);
+    return steps;
+}
+
+static void ece_followed_exactly(void)
+{
+    lev_cycle c = {0};
+    lev_summary s;
+    lev_step *st = run_cycle("quadricycle", "ECE15", &c, &s);
+    for (size_t i = 0; i < c.n; i++)
+        CHECK(st[i].speed_mps == c.speed_mps[i]);
+    CHECK_INT(s.n_trace_miss, 0);
+    CHECK_NEAR(s.time_outside_band_s, 0.0, 0.0);
+    CHECK_NEAR(s.distance_m, lev_cycle_distance_m(&c), 1e-9);
+    /* SOC falls whenever the battery delivers power, rises when it takes */
+    for (size_t i = 1; i < c.n; i++) {
+        if (st[i].p_battery_W > 0.0)
+            CHECK(st[i].soc < st[i - 1].soc);
+        if (st[i].p_battery_W < 0.0)
+            CHECK(st[i].soc > st[i - 1].soc);
+    }
+    free(st);
+    lev_cycle_free(&c);
+}
+
+static void eudc_not_followed_above_50(void)
+{
+    lev_cycle c = {0};
+    lev_summary s;
+    lev_step *st = run_cycle("quadricycle", "EUDC", &c, &s);
+    double vmax = 0.0;
+    size_t first_above = c.n;
+    for (size_t i = 0; i < c.n; i++) {
+        vmax = fmax(vmax, st[i].speed_mps);
+        if (first_above == c.n && c.speed_mps[i] > 50.0 / 3.6)
+            first_above = i;
+        if (c.speed_mps[i] > 52.0 / 3.6)
+            CHECK(st[i].flags & LEV_F_TRACE_MISS);
+    }
+    CHECK(first_above < c.n);
+    /* up to 50 km/h the cycle is followed exactly */
+    for (size_t i = 0; i < first_above; i++)
+        CHECK(st[i].speed_mps == c.speed_mps[i]);
+    CHECK(vmax <= 50.0 / 3.6 * (1.0 + 1e-9));
+    CHECK(vmax > 49.9 / 3.6);
+    CHECK_NEAR(s.speed_deficit_max_mps * 3.6, 70.0, 0.01); /* 120 - 50 */
+    CHECK(s.time_outside_band_s > 200.0);
+    CHECK(s.distance_deficit_m > 1500.0);
+    CHECK(s.n_speed_limit > 0);
+    free(st);
+    lev_cycle_free(&c);
+}
+
+static void audit_on_every_builtin_cycle(void)
+{
+    const char *const *names = lev_cycle_builtin_names();
+    int count = 0;
+    for (const char *const *n = names; *n; n++) {
+        for (int p = 0; p < 2; p++) {
+            lev_cycle c = {0};
+            lev_summary s;
+            lev_step *st = run_cycle(p ? "quadricycle-initial" : "quadricycle", *n, &c, &s);
+            /* The audit closes analytically; what remains is rounding
+             * (~1e-13 %).  1e-6 % is far above rounding and far below any
+             * missing loss term (the smallest, friction on a gentle cycle,
+             * is > 0.01 % of the throughput). */
+            CHECK_(fabs(s.audit_residual_pct) < 1e-6, "%s: audit residual %g %%",
+                   *n, s.audit_residual_pct);
+            CHECK(s.e_battery_chem_J > 0.0);
+            /* every loss is non-negative, step by step */
+            for (size_t i = 0; i < s.steps; i++) {
+                CHECK(st[i].loss_driveline_W >= 0.0 && st[i].loss_motor_W >= 0.0 &&
+                      st[i].loss_inverter_W >= 0.0 && st[i].loss_battery_W >= 0.0 &&
+                      st[i].loss_friction_W >= -1e-9);
+                CHECK(isfinite(st[i].soc) && isfinite(st[i].current_A));
+            }
+            free(st);
+            lev_cycle_free(&c);
+        }
+        count++;
+    }
+    CHECK(count >= 18);
+}
+
+static void thesis_ece_observations(void)
+{
+    /* Section 3.3.1 runs ECE with the table 3.2 parameters: the CVT varies
+     * around a mean of 3.4, the motor stays below 5000 rpm and works at
+     * efficiencies above 65 %. */
+    lev_cycle c = {0};
+    lev_summary s;
+    lev_step *st = run_cycle("quadricycle-initial", "ECE15", &c, &s);
+    CHECK_NEAR(s.ratio_mean, 3.4, 0.1);
+    CHECK(s.omega_motor_peak_radps * 30.0 / 3.14159265358979 < 5000.0);
+    CHECK(s.eff_motor_mean > 0.80);
+    /* every working point with real load; below 500 W the no-load losses
+     * of any physical loss model dominate (docs/model.md) */
+    for (size_t i = 0; i < c.n; i++)
+        if (fabs(st[i].p_motor_mech_W) > 500.0)
+            CHECK_(st[i].eff_motor > 0.65, "t=%zu eta_m %g", i, st[i].eff_motor);
+    /* and the map spans the 0.3 to 0.9 range of table 3.2 */
+    lev_vehicle v;
+    lev_vehicle_default(&v);
+    double lo = 1.0, hi = 0.0;
+    for (int i = 0; i < v.motor_eff.nx * v.motor_eff.ny; i++) {
+        lo = fmin(lo, v.motor_eff.z[i]);
+        hi = fmax(hi, v.motor_eff.z[i]);
+    }
+    CHECK_NEAR(lo, 0.30, 1e-12);
+    CHECK(hi > 0.89 && hi < 0.91);
+    free(st);
+    lev_cycle_free(&c);
+}
+
+/* Golden summaries of the default vehicle.  Regenerate after an intended
+ * model change with: build/levsim run --cycle NAME --json out.json.
+ * Tolerance 1e-6 relative: compiler and libm differences move these by
+ * < 1e-12, the speed search's 1e-9 m/s tolerance by ~1e-9; any change of a
+ * model parameter by 0.1 % moves them by more than 1e-4. */
+typedef struct {
+    const char *cycle;
+    double distance_m, wh_per_km, delta_soc, charge_Ah, outside_s;
+} golden;
+
+static void golden_summaries(void)
+{
+    static const golden G[] = {
+        {"ECE15", 1014.58333333, 90.8622915562, 0.00949698178675, 1.32957745014, 0.0},
+        {"WMTC_PART1_REDUCED", 3915.85143293, 95.2008745093, 0.0390879293473,
+         5.47231010862, 6.0},
+    };
+    for (size_t k = 0; k < sizeof G / sizeof *G; k++) {
+        lev_cycle c = {0};
+        lev_summary s;
+        lev_step *st = run_cycle("quadricycle", G[k].cycle, &c, &s);
+        CHECK_REL(s.distance_m, G[k].distance_m, 1e-6);
+        CHECK_REL(s.battery_Wh_per_km, G[k].wh_per_km, 1e-6);
+        CHECK_REL(s.delta_soc, G[k].delta_soc, 1e-6);
+        CHECK_REL(s.charge_Ah, G[k].charge_Ah, 1e-6);
+        CHECK_NEAR(s.time_outside_band_s, G[k].outside_s, 0.0);
+        free(st);
+        lev_cycle_free(&c);
+    }
+}
+
+int main(void)
+{
+    ece_followed_exactly();
+    eudc_not_followed_above_50();
+    audit_on_every_builtin_cycle();
+    thesis_ece_observations();
+    golden_summaries();
+    return CHECK_DONE();
+}
