@@ -182,7 +182,7 @@ typedef struct lev_vehicle_derived {
     int frontal_area_m2;   /* from width, height, clearance, tyre width    */
     int rolling_radius_m;  /* from a tyre code                             */
     int battery_tables;    /* OCV/R tables scaled from the unit data        */
-    char notes[1024];      /* one line per derived value, human-readable   */
+    char notes[2048];      /* one line per derived value, human-readable   */
 } lev_vehicle_derived;
 
 /* Parses a vehicle description.  The text starts from `base` (usually a
