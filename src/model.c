@@ -12,6 +12,7 @@ static void axis_prepare(lev_axis *a, const double *x, int n)
     memset(a, 0, sizeof *a);
     a->n = n;
     a->x0 = x[0];
+    a->x_last = x[n - 1];
     if (n < 2)
         return;
     double range = x[n - 1] - x[0], dx = range / (n - 1);
@@ -95,8 +96,8 @@ static inline int axis_locate(const lev_axis *a, const double *x, double v,
                               double *frac, int *outside)
 {
     int n = a->n;
-    if (!(v > x[0] && v < x[n - 1])) {
-        *outside |= v < x[0] || v > x[n - 1];
+    if (!(v > a->x0 && v < a->x_last)) {
+        *outside |= v < a->x0 || v > a->x_last;
         int last = v > x[0];
         *frac = last ? 1.0 : 0.0;
         return last ? n - 2 : 0;
@@ -190,28 +191,32 @@ static int chain(const lev_model *m, const lev_state *s, double v,
     unsigned flags = 0;
     double ex = -1.0;
     double a = s->started ? (v - s->speed_mps) * cx->inv_dt : 0.0;
+    /* the speed at which the road load and the driveline are evaluated:
+     * the step's end speed (thesis) or the mean over the step */
+    double vr = s->started && p->speed_point == LEV_SPEED_MID
+                    ? 0.5 * (v + s->speed_mps) : v;
     double r_d = p->rolling_radius_m;
 
     /* 1. road load */
-    double f_roll = v > 0.0 ? cx->f_roll_N : 0.0;
+    double f_roll = vr > 0.0 ? cx->f_roll_N : 0.0;
     double f_grade = cx->f_grade_N;
-    double f_aero = m->aero_coef * v * v;
+    double f_aero = m->aero_coef * vr * vr;
     double mass_at = m->mass_at_kg;
     if (m->has_inertia) /* wheels now; the motor's share once tau_g is known */
         mass_at = p->mass_kg + p->wheel_inertia_kgm2 * m->inv_r_d * m->inv_r_d;
     double f_total = f_roll + f_grade + f_aero + mass_at * a;
-    double p_r = f_total * v;
+    double p_r = f_total * vr;
 
     /* 2. driveline speeds and the gearbox ratio */
-    double w_w = v * m->inv_r_d;
+    double w_w = vr * m->inv_r_d;
     double w_fd = w_w * p->final_drive_ratio;
     const lev_gear *g = &m->gear[gear_index(m, w_fd, p_r, &flags)];
     if (m->has_inertia && p->motor_inertia_kgm2 > 0.0) {
         mass_at += p->motor_inertia_kgm2 * g->w_per_v * g->w_per_v;
         f_total = f_roll + f_grade + f_aero + mass_at * a;
-        p_r = f_total * v;
+        p_r = f_total * vr;
     }
-    double w_m = v * g->w_per_v;
+    double w_m = vr * g->w_per_v;
 
     /* 3. torques: traction divides by the efficiencies, braking multiplies
      * (power then flows from the wheels to the motor), and in braking only
@@ -301,6 +306,7 @@ static int chain(const lev_model *m, const lev_state *s, double v,
     double cur = 2.0 * p_batt / (ocv + sqrt(disc));
 
     o->speed_mps = v;
+    o->distance_m = s->started ? vr * cx->dt : 0.0;
     o->accel_mps2 = a;
     o->grade_rad = cx->grade;
     o->f_roll_N = f_roll;
@@ -339,7 +345,7 @@ static int chain(const lev_model *m, const lev_state *s, double v,
                                         : -p_elec * (1.0 - eta_inv)) +
                          p->aux_power_W * (m->inv_eta_inv - 1.0);
     o->loss_battery_W = cur * cur * res;
-    o->loss_friction_W = -f_fric * v;
+    o->loss_friction_W = -f_fric * vr;
     o->flags = flags;
     *excess = ex;
     return lim;
@@ -354,7 +360,7 @@ static double solve_speed(const lev_model *m, const lev_state *s,
 {
     int side = 0;
     double width = hi - lo;
-    for (int it = 0; it < 100 && hi - lo > 1e-9 * (1.0 + hi); it++) {
+    for (int it = 0; it < 100 && hi - lo > 1e-8 * (1.0 + hi); it++) {
         double x;
         if (it % 3 == 2 && hi - lo > 0.5 * width) {
             x = 0.5 * (lo + hi); /* the bracket shrank too little: bisect */
@@ -379,8 +385,8 @@ static double solve_speed(const lev_model *m, const lev_state *s,
             if (side == -1)
                 f_hi *= 0.5;
             side = -1;
-            if (fx > -1e-12)
-                break; /* on the limit */
+            if (fx > -1e-9)
+                break; /* on the limit (to 1e-9 of it) */
         }
     }
     return lo;

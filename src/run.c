@@ -67,7 +67,7 @@ double lev_trace_time_outside(const lev_cycle *c, const lev_step *steps,
     return t;
 }
 
-static void add_flags(lev_summary *s, unsigned f)
+static inline void add_flags(lev_summary *s, unsigned f)
 {
     s->n_torque_limit += (f & LEV_F_TORQUE_LIMIT) != 0;
     s->n_friction += (f & LEV_F_FRICTION) != 0;
@@ -104,14 +104,19 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         return lev_fail(err, LEV_E_INVALID, "", 0, "band",
                         "trace band must be >= 0 in speed and time");
 
+    /* accumulate in a local: the compiler keeps it in registers, which it
+     * cannot do through a pointer that may alias the step it reads */
+    lev_summary acc;
+    memset(&acc, 0, sizeof acc);
+    acc.soc0 = o->soc0;
     lev_state st;
     lev_state_init(m, &st, o->soc0);
     const double dt = c->dt_s;
+    const int mid = m->veh.speed_point == LEV_SPEED_MID;
     double deficit_sum = 0.0, chem_abs = 0.0, ratio_sum = 0.0;
     size_t moving = 0;
     lev_step local;
     int status = LEV_OK;
-    sum->soc0 = o->soc0;
 
     for (size_t i = 0; i < c->n; i++) {
         lev_step *s = steps_out ? &steps_out[i] : &local;
@@ -125,71 +130,76 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
             break;
         }
         s->time_s = (double)i * dt;
-        sum->steps++;
+        acc.steps++;
         if (i == 0) { /* the initial operating point: no time passes */
-            add_flags(sum, s->flags);
+            if (s->flags)
+                add_flags(&acc, s->flags);
             continue;
         }
 
         double pw = s->p_wheel_W, pm = s->p_motor_mech_W,
                pe = s->p_motor_elec_W, pb = s->p_battery_W;
         double chem = s->ocv_V * s->current_A;
-        if (pw > 0.0) sum->e_wheel_pos_J += pw * dt; else sum->e_wheel_neg_J += pw * dt;
-        if (pm > 0.0) sum->e_motor_mech_pos_J += pm * dt; else sum->e_motor_mech_neg_J += pm * dt;
-        if (pe > 0.0) sum->e_motor_elec_pos_J += pe * dt; else sum->e_motor_elec_neg_J += pe * dt;
-        if (pb > 0.0) sum->e_battery_pos_J += pb * dt; else sum->e_battery_neg_J += pb * dt;
-        sum->e_battery_J += pb * dt;
-        sum->e_battery_chem_J += chem * dt;
+        if (pw > 0.0) acc.e_wheel_pos_J += pw * dt; else acc.e_wheel_neg_J += pw * dt;
+        if (pm > 0.0) acc.e_motor_mech_pos_J += pm * dt; else acc.e_motor_mech_neg_J += pm * dt;
+        if (pe > 0.0) acc.e_motor_elec_pos_J += pe * dt; else acc.e_motor_elec_neg_J += pe * dt;
+        if (pb > 0.0) acc.e_battery_pos_J += pb * dt; else acc.e_battery_neg_J += pb * dt;
+        acc.e_battery_J += pb * dt;
+        acc.e_battery_chem_J += chem * dt;
         chem_abs += fabs(chem) * dt;
-        sum->e_aux_J += s->p_aux_W * dt;
-        sum->loss_driveline_J += s->loss_driveline_W * dt;
-        sum->loss_motor_J += s->loss_motor_W * dt;
-        sum->loss_inverter_J += s->loss_inverter_W * dt;
-        sum->loss_battery_J += s->loss_battery_W * dt;
-        sum->loss_friction_J += s->loss_friction_W * dt;
-        sum->charge_Ah += s->current_A * dt / 3600.0;
+        acc.e_aux_J += s->p_aux_W * dt;
+        acc.loss_driveline_J += s->loss_driveline_W * dt;
+        acc.loss_motor_J += s->loss_motor_W * dt;
+        acc.loss_inverter_J += s->loss_inverter_W * dt;
+        acc.loss_battery_J += s->loss_battery_W * dt;
+        acc.loss_friction_J += s->loss_friction_W * dt;
+        acc.charge_Ah += s->current_A * dt / 3600.0;
 
-        sum->distance_m += s->speed_mps * dt;
-        sum->distance_target_m += s->speed_target_mps * dt;
+        acc.distance_m += s->distance_m;
+        acc.distance_target_m +=
+            (mid ? 0.5 * (c->speed_mps[i] + c->speed_mps[i - 1]) : c->speed_mps[i]) * dt;
         double deficit = s->speed_target_mps - s->speed_mps;
-        if (deficit > sum->speed_deficit_max_mps)
-            sum->speed_deficit_max_mps = deficit;
+        if (deficit > acc.speed_deficit_max_mps)
+            acc.speed_deficit_max_mps = deficit;
         if (s->flags & LEV_F_TRACE_MISS)
             deficit_sum += deficit;
         /* a step on the trace is inside the band by definition */
         if (s->speed_mps != s->speed_target_mps &&
             outside_band(c, i, s->speed_mps, o->band_speed_mps, o->band_time_s))
-            sum->time_outside_band_s += dt;
+            acc.time_outside_band_s += dt;
 
-        if (pw > sum->p_wheel_peak_W) sum->p_wheel_peak_W = pw;
-        if (pm > sum->p_motor_mech_peak_W) sum->p_motor_mech_peak_W = pm;
-        if (pb > sum->p_battery_peak_W) sum->p_battery_peak_W = pb;
-        if (pb < sum->p_battery_min_W) sum->p_battery_min_W = pb;
-        if (s->current_A > sum->current_peak_A) sum->current_peak_A = s->current_A;
-        if (s->omega_motor_radps > sum->omega_motor_peak_radps)
-            sum->omega_motor_peak_radps = s->omega_motor_radps;
+        if (pw > acc.p_wheel_peak_W) acc.p_wheel_peak_W = pw;
+        if (pm > acc.p_motor_mech_peak_W) acc.p_motor_mech_peak_W = pm;
+        if (pb > acc.p_battery_peak_W) acc.p_battery_peak_W = pb;
+        if (pb < acc.p_battery_min_W) acc.p_battery_min_W = pb;
+        if (s->current_A > acc.current_peak_A) acc.current_peak_A = s->current_A;
+        if (s->omega_motor_radps > acc.omega_motor_peak_radps)
+            acc.omega_motor_peak_radps = s->omega_motor_radps;
         if (s->speed_mps > 0.0) {
             ratio_sum += s->ratio_gearbox;
             moving++;
         }
-        add_flags(sum, s->flags);
-        if (s->flags & LEV_F_DERATED)
-            sum->derate_time_s += dt;
+        if (s->flags) {
+            add_flags(&acc, s->flags);
+            if (s->flags & LEV_F_DERATED)
+                acc.derate_time_s += dt;
+        }
 
         if (rc == LEV_E_DEPLETED) {
-            sum->depleted = 1;
-            sum->depleted_time_s = s->time_s;
+            acc.depleted = 1;
+            acc.depleted_time_s = s->time_s;
             if (o->stop_on_depletion) {
                 status = lev_fail(err, LEV_E_DEPLETED, c->name, 0, "soc",
                                   "battery reached its SOC floor %g at t = "
                                   "%g s (step %zu of %zu, %.3f km driven)",
                                   m->veh.soc_min, s->time_s, i + 1, c->n,
-                                  sum->distance_m / 1000.0);
+                                  acc.distance_m / 1000.0);
                 break;
             }
         }
     }
 
+    *sum = acc;
     sum->duration_s = sum->steps ? (double)(sum->steps - 1) * dt : 0.0;
     sum->soc_final = st.soc;
     sum->delta_soc = sum->soc0 - st.soc;

@@ -40,12 +40,12 @@
 
 enum section {
     S_VEHICLE, S_ENVIRONMENT, S_DRIVELINE, S_GEARBOX, S_MOTOR, S_INVERTER,
-    S_AUX, S_BATTERY, S_COUNT
+    S_AUX, S_BATTERY, S_MODEL, S_COUNT
 };
 
 static const char *const SECTION_NAMES[S_COUNT] = {
     "vehicle", "environment", "driveline", "gearbox",
-    "motor",   "inverter",    "aux",       "battery"};
+    "motor",   "inverter",    "aux",       "battery", "model"};
 
 enum key_id {
     /* [vehicle] */
@@ -69,6 +69,8 @@ enum key_id {
     /* [battery] */
     K_CAP, K_UNITS, K_UNIT_OCV, K_UNIT_R, K_UNIT_MASS, K_SOC_OCV, K_OCV,
     K_SOC_R, K_R, K_SOC_MIN, K_SOC_MAX,
+    /* [model] */
+    K_SPEED_POINT,
     K_COUNT
 };
 
@@ -78,7 +80,7 @@ enum action {
     A_FIELD,   /* double at off, after conv                       */
     A_INT,     /* int at off                                      */
     A_LOCAL,   /* an input only: kept in ctx->num, used at finish */
-    A_NAME, A_GEARBOX, A_DERATE, A_TYRE,
+    A_NAME, A_GEARBOX, A_DERATE, A_TYRE, A_SPEED_POINT,
     A_T1X, A_T1Y,           /* axis / values of 1-D table `tab`   */
     A_T2X, A_T2Y, A_T2Z,    /* axes / values of 2-D table `tab`   */
     A_T2FILE                /* 2-D table `tab` from a CSV file    */
@@ -175,7 +177,7 @@ static const key_spec KEYS[K_COUNT] = {
     [K_GB_RMIN] = {S_GEARBOX, T_NUM, A_FIELD, C_NONE, 0, "ratio_min", OFF(ratio_min), GT0},
     [K_GB_RMAX] = {S_GEARBOX, T_NUM, A_FIELD, C_NONE, 0, "ratio_max", OFF(ratio_max), GT0},
     [K_GB_COUNT] = {S_GEARBOX, T_INT, A_INT, C_NONE, 0, "ratio_count",
-                    OFF(ratio_count), 1.0, 1000.0, R_LO | R_HI},
+                    OFF(ratio_count), 1.0, LEV_GEARS_MAX, R_LO | R_HI},
     [K_MAP_SPEED] = {S_GEARBOX, T_ARR1, A_T2X, C_NONE, T2_CVT, "map_speed_radps", 0,
                      0.0, 0.0, R_LO | R_AXIS},
     [K_MAP_POWER] = {S_GEARBOX, T_ARR1, A_T2Y, C_NONE, T2_CVT, "map_power_W", 0,
@@ -217,6 +219,7 @@ static const key_spec KEYS[K_COUNT] = {
 
     [K_INV_EFF] = {S_INVERTER, T_NUM, A_FIELD, C_NONE, 0, "eff", OFF(inverter_eff), FRAC},
     [K_AUX_P] = {S_AUX, T_NUM, A_FIELD, C_NONE, 0, "power_W", OFF(aux_power_W), GE0},
+    [K_SPEED_POINT] = {S_MODEL, T_STR, A_SPEED_POINT, C_NONE, 0, "speed_point", 0, ANY},
 
     [K_CAP] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "capacity_Ah", OFF(capacity_Ah), GT0},
     [K_UNITS] = {S_BATTERY, T_INT, A_LOCAL, C_NONE, 0, "units", 0, 1.0, 1000.0,
@@ -1220,6 +1223,16 @@ static int apply(ctx *c, int key, int line)
             return failk(c, LEV_E_INVALID, line, key,
                          "must be \"timer\" or \"none\", got \"%s\"", v->str);
         break;
+    case A_SPEED_POINT:
+        if (strcmp(v->str, "end") == 0)
+            w->speed_point = LEV_SPEED_END;
+        else if (strcmp(v->str, "mid") == 0)
+            w->speed_point = LEV_SPEED_MID;
+        else
+            return failk(c, LEV_E_INVALID, line, key,
+                         "must be \"end\" (thesis) or \"mid\", got \"%s\"",
+                         v->str);
+        break;
     case A_TYRE:
         if (!parse_tyre(v->str, &c->tyre_w, &c->tyre_aspect, &c->tyre_rim))
             return failk(c, LEV_E_INVALID, line, key,
@@ -2167,6 +2180,11 @@ size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size)
     put_array(&w, "r_ohm", v->battery_r.y, v->battery_r.n);
     put_key_num(&w, "soc_min", v->soc_min, "a run stops here");
     put_key_num(&w, "soc_max", v->soc_max, "no regeneration at or above");
+
+    wput(&w, "\n[model]\n");
+    wput(&w, "speed_point = ");
+    put_string(&w, v->speed_point == LEV_SPEED_MID ? "mid" : "end");
+    wput(&w, "  # road load at the step's end speed (thesis) or mean speed\n");
     return w.len;
 }
 

@@ -163,6 +163,38 @@ static void golden_summaries(void)
     }
 }
 
+/* The thesis evaluates the road load at the step's end speed: with the
+ * backward-difference acceleration that overstates the inertia energy by
+ * M (dv)^2 / 2 per step, so the result depends on the step.  The mean-speed
+ * option integrates the kinetic energy exactly and converges. */
+static double wh_per_km(const char *speed_point, double dt)
+{
+    lev_vehicle v;
+    lev_vehicle_default(&v);
+    char set[64];
+    snprintf(set, sizeof set, "model.speed_point=%s", speed_point);
+    CHECK_INT(lev_vehicle_set(&v, set, NULL), LEV_OK);
+    lev_cycle c = {0};
+    lev_summary s;
+    CHECK_INT(lev_model_init(&model, &v, NULL), LEV_OK);
+    CHECK_INT(lev_cycle_builtin("ECE15", dt, &c, NULL), LEV_OK);
+    CHECK_INT(lev_run(&model, &c, NULL, NULL, &s, NULL), LEV_OK);
+    CHECK(fabs(s.audit_residual_pct) < 1e-6);
+    CHECK_NEAR(s.distance_m, 1014.58, 0.01); /* both integrate the trace */
+    lev_cycle_free(&c);
+    return s.battery_Wh_per_km;
+}
+
+static void speed_point_and_step_size(void)
+{
+    double end1 = wh_per_km("end", 1.0), end002 = wh_per_km("end", 0.02);
+    double mid1 = wh_per_km("mid", 1.0), mid01 = wh_per_km("mid", 0.1);
+    CHECK(end1 / end002 - 1.0 > 0.05); /* the thesis form's step bias: 5.7 % */
+    CHECK(fabs(mid1 / mid01 - 1.0) < 0.001); /* 0.07 % */
+    /* both converge to one value (0.12 % apart at 0.02 s, 1st order) */
+    CHECK(fabs(end002 / mid01 - 1.0) < 0.002);
+}
+
 int main(void)
 {
     ece_followed_exactly();
@@ -170,5 +202,6 @@ int main(void)
     audit_on_every_builtin_cycle();
     thesis_ece_observations();
     golden_summaries();
+    speed_point_and_step_size();
     return CHECK_DONE();
 }

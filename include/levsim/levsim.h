@@ -103,6 +103,11 @@ typedef enum lev_derate_kind {
     LEV_DERATE_NONE = 1
 } lev_derate_kind;
 
+typedef enum lev_speed_point {
+    LEV_SPEED_END = 0,  /* thesis: road load at the speed at the step's end */
+    LEV_SPEED_MID = 1   /* at the mean of the step's start and end speeds   */
+} lev_speed_point;
+
 typedef struct lev_vehicle {
     char name[64];
 
@@ -155,6 +160,9 @@ typedef struct lev_vehicle {
     lev_table1 battery_r;           /* R(SOC) [ohm]                          */
     double soc_min;                 /* floor: a run stops when reached       */
     double soc_max;                 /* no regeneration at or above           */
+
+    /* integration */
+    int speed_point;                /* lev_speed_point                       */
 } lev_vehicle;
 
 /* Fills *v with the default vehicle: the thesis quadricycle with the
@@ -258,7 +266,7 @@ double lev_cycle_distance_m(const lev_cycle *c);
  * equal buckets that each name the first interval they overlap. */
 #define LEV_AXIS_BUCKETS 128
 typedef struct lev_axis {
-    double x0, inv_dx;                  /* first node, 1 / spacing         */
+    double x0, x_last, inv_dx;          /* first, last node, 1 / spacing   */
     double inv_bucket;                  /* buckets per unit of x           */
     int n;                              /* nodes                           */
     int uniform;
@@ -332,6 +340,7 @@ enum {
 /* Every quantity of the chain for one step. Power signs: > 0 traction. */
 typedef struct lev_step {
     double time_s;
+    double distance_m;        /* driven over the step                      */
     double speed_target_mps;  /* cycle speed                              */
     double speed_mps;         /* achieved ("real") speed                   */
     double accel_mps2;        /* achieved acceleration                     */
