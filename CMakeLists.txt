@@ -18,26 +18,17 @@ endif()
 # Built-in drive cycles: data/cycles/*.csv compiled into the library.
 include(cmake/cycles.cmake)
 
-add_library(levsim
-  src/error.c
-  src/table.c
-  src/vehicle.c
-  src/vehicle_file.c
-  src/cycle.c
-  src/model.c
-  src/run.c
-  ${LEVSIM_CYCLE_SOURCES})
+# The library: every src/*.c (one file per model component or reader).
+file(GLOB LEVSIM_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+add_library(levsim ${LEVSIM_LIB_SOURCES} ${LEVSIM_CYCLE_SOURCES})
 target_include_directories(levsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(levsim PRIVATE ${LEVSIM_WARNINGS})
 target_link_libraries(levsim PUBLIC m)
 
-add_executable(levsim-cli
-  cli/main.c
-  cli/cmd_run.c
-  cli/output.c
-  cli/common.c
-  cli/cmd_info.c)
+# The command: every cli/*.c (one file per subcommand, plus shared output).
+file(GLOB LEVSIM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.c)
+add_executable(levsim-cli ${LEVSIM_CLI_SOURCES})
 set_target_properties(levsim-cli PROPERTIES OUTPUT_NAME levsim)
 target_compile_options(levsim-cli PRIVATE ${LEVSIM_WARNINGS})
 target_link_libraries(levsim-cli PRIVATE levsim)

@@ -15,9 +15,10 @@ enum {
     EXIT_OUTPUT = 4    /* an output file could not be written        */
 };
 
-int cmd_run(int argc, char **argv);
-int cmd_cycles(int argc, char **argv);
-int cmd_vehicle(int argc, char **argv);
+/* Every subcommand: argv[0] is its name; returns the exit status. */
+#define X(name, fn, summary) int fn(int argc, char **argv);
+#include "commands.def"
+#undef X
 
 /* Resolves --vehicle (preset name or file) and applies --set overrides. */
 int cli_load_vehicle(const char *spec, char **sets, int nsets, lev_vehicle *v,

@@ -1,59 +1,70 @@
-/* levsim command-line tool: dispatches to the subcommands. */
+/* levsim command-line tool: dispatches to the subcommands listed in
+ * commands.def. */
 #include "cli.h"
 
 #include <string.h>
 
-static const char USAGE[] =
-    "levsim " LEVSIM_VERSION
-    " - energy, state of charge and range of light electric vehicles\n"
-    "\n"
-    "usage: levsim COMMAND [options]\n"
-    "\n"
-    "commands:\n"
-    "  run       simulate a vehicle on a drive cycle: summary, per-step CSV, JSON\n"
-    "  cycles    list the built-in drive cycles\n"
-    "  vehicle   print a vehicle (preset or file, with overrides) as a vehicle file\n"
-    "\n"
-    "  levsim COMMAND --help   explains every option of a command\n"
-    "  levsim --version        prints the version\n"
-    "\n"
-    "With no options, 'levsim run' simulates the default vehicle (the thesis\n"
-    "L7e quadricycle, 'quadricycle') on the ECE-15 cycle.\n"
-    "\n"
-    "exit status: 0 ok, 1 usage error, 2 input that cannot be used,\n"
-    "3 battery depleted during the run, 4 output that cannot be written\n";
+typedef struct {
+    const char *name;
+    int (*fn)(int, char **);
+    const char *summary;
+} command;
+
+static const command COMMANDS[] = {
+#define X(name, fn, summary) {name, fn, summary},
+#include "commands.def"
+#undef X
+};
+#define NCOMMANDS (sizeof COMMANDS / sizeof *COMMANDS)
+
+static void usage(FILE *f)
+{
+    fputs("levsim " LEVSIM_VERSION
+          " - energy, state of charge and range of light electric vehicles\n"
+          "\nusage: levsim COMMAND [options]\n\ncommands:\n", f);
+    for (size_t i = 0; i < NCOMMANDS; i++)
+        fprintf(f, "  %-10s %s\n", COMMANDS[i].name, COMMANDS[i].summary);
+    fputs("\n  levsim COMMAND --help   explains every option of a command\n"
+          "  levsim --version        prints the version\n"
+          "\nWith no options, 'levsim run' simulates the default vehicle (the "
+          "thesis\nL7e quadricycle, 'quadricycle') on the ECE-15 cycle.\n"
+          "\nexit status: 0 ok, 1 usage error, 2 input that cannot be used,\n"
+          "3 battery depleted during the run, 4 output that cannot be "
+          "written\n", f);
+}
+
+static const command *find(const char *name)
+{
+    for (size_t i = 0; i < NCOMMANDS; i++)
+        if (strcmp(COMMANDS[i].name, name) == 0)
+            return &COMMANDS[i];
+    return NULL;
+}
 
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fputs(USAGE, stderr);
+        usage(stderr);
         return EXIT_USAGE;
     }
     const char *cmd = argv[1];
     if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h") || !strcmp(cmd, "help")) {
-        if (argc > 2 && strcmp(cmd, "help") == 0) {
+        const command *c = argc > 2 ? find(argv[2]) : NULL;
+        if (c && !strcmp(cmd, "help")) {
             char help[] = "--help";
             char *sub[] = {argv[2], help, NULL};
-            if (!strcmp(argv[2], "run"))
-                return cmd_run(2, sub);
-            if (!strcmp(argv[2], "cycles"))
-                return cmd_cycles(2, sub);
-            if (!strcmp(argv[2], "vehicle"))
-                return cmd_vehicle(2, sub);
+            return c->fn(2, sub);
         }
-        fputs(USAGE, stdout);
+        usage(stdout);
         return EXIT_OK_;
     }
     if (!strcmp(cmd, "--version")) {
         printf("levsim %s\n", LEVSIM_VERSION);
         return EXIT_OK_;
     }
-    if (!strcmp(cmd, "run"))
-        return cmd_run(argc - 1, argv + 1);
-    if (!strcmp(cmd, "cycles"))
-        return cmd_cycles(argc - 1, argv + 1);
-    if (!strcmp(cmd, "vehicle"))
-        return cmd_vehicle(argc - 1, argv + 1);
+    const command *c = find(cmd);
+    if (c)
+        return c->fn(argc - 1, argv + 1);
     fprintf(stderr, "levsim: unknown command '%s' (see levsim --help)\n", cmd);
     return EXIT_USAGE;
 }
