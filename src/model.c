@@ -183,8 +183,16 @@ typedef struct step_ctx {
  * (v - v_prev) / dt (0 on the first step).  Fills *o, sets *excess to how
  * far the demand exceeds the tightest limit (> 0: infeasible; relative to
  * that limit) and returns the limits exceeded (0: feasible). */
-static int chain(const lev_model *m, const lev_state *s, double v,
-                 const step_ctx *cx, lev_step *o, double *excess)
+#if defined(__GNUC__)
+#define LEV_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define LEV_ALWAYS_INLINE inline
+#endif
+
+static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
+                                        double v, const step_ctx *cx,
+                                        lev_step *o, double *excess,
+                                        const int full)
 {
     const lev_vehicle *p = &m->veh;
     int lim = 0;
@@ -299,6 +307,9 @@ static int chain(const lev_model *m, const lev_state *s, double v,
         lim |= LIM_BATTERY;
         p_batt = p_max;
     }
+    *excess = ex;
+    if (!full) /* the speed solve needs only the excess */
+        return lim;
     double disc = ocv * ocv - 4.0 * res * p_batt;
     if (disc < 0.0)
         disc = 0.0;
@@ -347,8 +358,21 @@ static int chain(const lev_model *m, const lev_state *s, double v,
     o->loss_battery_W = cur * cur * res;
     o->loss_friction_W = -f_fric * vr;
     o->flags = flags;
-    *excess = ex;
     return lim;
+}
+
+/* The whole step at speed v, every output filled. */
+static int chain(const lev_model *m, const lev_state *s, double v,
+                 const step_ctx *cx, lev_step *o, double *excess)
+{
+    return chain_impl(m, s, v, cx, o, excess, 1);
+}
+
+/* Only whether speed v is feasible and by how much (*excess). */
+static int chain_excess(const lev_model *m, const lev_state *s, double v,
+                        const step_ctx *cx, double *excess)
+{
+    return chain_impl(m, s, v, cx, NULL, excess, 0);
 }
 
 /* Highest speed in [lo, hi] whose demand is feasible, given feasible(lo)
@@ -356,7 +380,7 @@ static int chain(const lev_model *m, const lev_state *s, double v,
  * falling back to bisection when the bracket stops shrinking, to 1e-9 m/s. */
 static double solve_speed(const lev_model *m, const lev_state *s,
                           const step_ctx *cx, double lo, double f_lo,
-                          double hi, double f_hi, lev_step *trial)
+                          double hi, double f_hi)
 {
     int side = 0;
     double width = hi - lo;
@@ -373,7 +397,7 @@ static double solve_speed(const lev_model *m, const lev_state *s,
         if (it % 3 == 2)
             width = hi - lo;
         double fx;
-        if (chain(m, s, x, cx, trial, &fx)) {
+        if (chain_excess(m, s, x, cx, &fx)) {
             hi = x;
             f_hi = fx > 0.0 ? fx : 1e-300;
             if (side == 1)
@@ -434,7 +458,6 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
          * motor, battery and governor can meet over this step (the force
          * balance of thesis section 2.6 solved at the achieved speed), and
          * compute the step there. */
-        lev_step trial;
         double hi = v_target_mps, f_hi = ex_t, lo = 0.0, f_lo;
         int done = 0;
         if ((lim & LIM_SPEED) && p->max_speed_mps < hi) {
@@ -454,7 +477,7 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
             double guess = s->started ? s->speed_mps : 0.0;
             if (guess > 0.0 && guess < hi) {
                 double fg;
-                if (!chain(m, s, guess, &cx, &trial, &fg)) {
+                if (!chain_excess(m, s, guess, &cx, &fg)) {
                     lo = guess;
                     f_lo = fg;
                 } else {
@@ -463,17 +486,18 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                 }
             }
             if (lo == 0.0)
-                lim_lo = chain(m, s, 0.0, &cx, &trial, &f_lo);
+                lim_lo = chain_excess(m, s, 0.0, &cx, &f_lo);
             if (!lim_lo) {
                 double v = solve_speed(m, s, &cx, lo, f_lo, hi,
-                                       f_hi > 0.0 ? f_hi : 1e-300, &trial);
+                                       f_hi > 0.0 ? f_hi : 1e-300);
                 double fv;
                 chain(m, s, v, &cx, out, &fv);
                 lim = 0;
             } else {
                 /* cannot even stand still (too steep, or the battery cannot
                  * feed the auxiliaries): held at zero, reported as a stall */
-                *out = trial;
+                double f0;
+                chain(m, s, 0.0, &cx, out, &f0);
                 lim = lim_lo | LIM_STALL;
             }
         }

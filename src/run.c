@@ -104,17 +104,22 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         return lev_fail(err, LEV_E_INVALID, "", 0, "band",
                         "trace band must be >= 0 in speed and time");
 
-    /* accumulate in a local: the compiler keeps it in registers, which it
-     * cannot do through a pointer that may alias the step it reads */
-    lev_summary acc;
+    /* Power sums over the steps, multiplied by dt once at the end; kept in
+     * locals, which the compiler can hold in registers (it cannot through a
+     * pointer that may alias the step being read). */
+    double w_pos = 0, w_neg = 0, mm_pos = 0, mm_neg = 0, me_pos = 0, me_neg = 0;
+    double b_pos = 0, b_neg = 0, chem = 0, chem_abs = 0, aux = 0;
+    double l_dl = 0, l_m = 0, l_inv = 0, l_b = 0, l_f = 0, amp = 0;
+    double dist = 0, dist_t = 0, def_max = 0, def_sum = 0, outside_n = 0;
+    double pk_w = 0, pk_m = 0, pk_b = 0, mn_b = 0, pk_i = 0, pk_wm = 0;
+    double ratio_sum = 0.0;
+    size_t moving = 0, nsteps = 0;
+    lev_summary acc; /* flag counts, depletion */
     memset(&acc, 0, sizeof acc);
-    acc.soc0 = o->soc0;
     lev_state st;
     lev_state_init(m, &st, o->soc0);
     const double dt = c->dt_s;
     const int mid = m->veh.speed_point == LEV_SPEED_MID;
-    double deficit_sum = 0.0, chem_abs = 0.0, ratio_sum = 0.0;
-    size_t moving = 0;
     lev_step local;
     int status = LEV_OK;
 
@@ -130,7 +135,7 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
             break;
         }
         s->time_s = (double)i * dt;
-        acc.steps++;
+        nsteps++;
         if (i == 0) { /* the initial operating point: no time passes */
             if (s->flags)
                 add_flags(&acc, s->flags);
@@ -139,42 +144,34 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
 
         double pw = s->p_wheel_W, pm = s->p_motor_mech_W,
                pe = s->p_motor_elec_W, pb = s->p_battery_W;
-        double chem = s->ocv_V * s->current_A;
-        if (pw > 0.0) acc.e_wheel_pos_J += pw * dt; else acc.e_wheel_neg_J += pw * dt;
-        if (pm > 0.0) acc.e_motor_mech_pos_J += pm * dt; else acc.e_motor_mech_neg_J += pm * dt;
-        if (pe > 0.0) acc.e_motor_elec_pos_J += pe * dt; else acc.e_motor_elec_neg_J += pe * dt;
-        if (pb > 0.0) acc.e_battery_pos_J += pb * dt; else acc.e_battery_neg_J += pb * dt;
-        acc.e_battery_J += pb * dt;
-        acc.e_battery_chem_J += chem * dt;
-        chem_abs += fabs(chem) * dt;
-        acc.e_aux_J += s->p_aux_W * dt;
-        acc.loss_driveline_J += s->loss_driveline_W * dt;
-        acc.loss_motor_J += s->loss_motor_W * dt;
-        acc.loss_inverter_J += s->loss_inverter_W * dt;
-        acc.loss_battery_J += s->loss_battery_W * dt;
-        acc.loss_friction_J += s->loss_friction_W * dt;
-        acc.charge_Ah += s->current_A * dt / 3600.0;
+        double pc = s->ocv_V * s->current_A;
+        w_pos += pw > 0.0 ? pw : 0.0;
+        w_neg += pw < 0.0 ? pw : 0.0;
+        mm_pos += pm > 0.0 ? pm : 0.0;
+        mm_neg += pm < 0.0 ? pm : 0.0;
+        me_pos += pe > 0.0 ? pe : 0.0;
+        me_neg += pe < 0.0 ? pe : 0.0;
+        b_pos += pb > 0.0 ? pb : 0.0;
+        b_neg += pb < 0.0 ? pb : 0.0;
+        chem += pc;
+        chem_abs += fabs(pc);
+        aux += s->p_aux_W;
+        l_dl += s->loss_driveline_W;
+        l_m += s->loss_motor_W;
+        l_inv += s->loss_inverter_W;
+        l_b += s->loss_battery_W;
+        l_f += s->loss_friction_W;
+        amp += s->current_A;
+        dist += s->distance_m;
+        dist_t += mid ? 0.5 * (c->speed_mps[i] + c->speed_mps[i - 1])
+                      : c->speed_mps[i];
 
-        acc.distance_m += s->distance_m;
-        acc.distance_target_m +=
-            (mid ? 0.5 * (c->speed_mps[i] + c->speed_mps[i - 1]) : c->speed_mps[i]) * dt;
-        double deficit = s->speed_target_mps - s->speed_mps;
-        if (deficit > acc.speed_deficit_max_mps)
-            acc.speed_deficit_max_mps = deficit;
-        if (s->flags & LEV_F_TRACE_MISS)
-            deficit_sum += deficit;
-        /* a step on the trace is inside the band by definition */
-        if (s->speed_mps != s->speed_target_mps &&
-            outside_band(c, i, s->speed_mps, o->band_speed_mps, o->band_time_s))
-            acc.time_outside_band_s += dt;
-
-        if (pw > acc.p_wheel_peak_W) acc.p_wheel_peak_W = pw;
-        if (pm > acc.p_motor_mech_peak_W) acc.p_motor_mech_peak_W = pm;
-        if (pb > acc.p_battery_peak_W) acc.p_battery_peak_W = pb;
-        if (pb < acc.p_battery_min_W) acc.p_battery_min_W = pb;
-        if (s->current_A > acc.current_peak_A) acc.current_peak_A = s->current_A;
-        if (s->omega_motor_radps > acc.omega_motor_peak_radps)
-            acc.omega_motor_peak_radps = s->omega_motor_radps;
+        pk_w = pw > pk_w ? pw : pk_w;
+        pk_m = pm > pk_m ? pm : pk_m;
+        pk_b = pb > pk_b ? pb : pk_b;
+        mn_b = pb < mn_b ? pb : mn_b;
+        pk_i = s->current_A > pk_i ? s->current_A : pk_i;
+        pk_wm = s->omega_motor_radps > pk_wm ? s->omega_motor_radps : pk_wm;
         if (s->speed_mps > 0.0) {
             ratio_sum += s->ratio_gearbox;
             moving++;
@@ -183,6 +180,15 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
             add_flags(&acc, s->flags);
             if (s->flags & LEV_F_DERATED)
                 acc.derate_time_s += dt;
+            if (s->flags & LEV_F_TRACE_MISS) {
+                double deficit = s->speed_target_mps - s->speed_mps;
+                def_max = deficit > def_max ? deficit : def_max;
+                def_sum += deficit;
+                /* a step on the trace is inside the band by definition */
+                if (outside_band(c, i, s->speed_mps, o->band_speed_mps,
+                                 o->band_time_s))
+                    outside_n += 1.0;
+            }
         }
 
         if (rc == LEV_E_DEPLETED) {
@@ -193,19 +199,48 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
                                   "battery reached its SOC floor %g at t = "
                                   "%g s (step %zu of %zu, %.3f km driven)",
                                   m->veh.soc_min, s->time_s, i + 1, c->n,
-                                  acc.distance_m / 1000.0);
+                                  dist / 1000.0);
                 break;
             }
         }
     }
 
     *sum = acc;
-    sum->duration_s = sum->steps ? (double)(sum->steps - 1) * dt : 0.0;
+    sum->steps = nsteps;
+    sum->soc0 = o->soc0;
+    sum->e_wheel_pos_J = w_pos * dt;
+    sum->e_wheel_neg_J = w_neg * dt;
+    sum->e_motor_mech_pos_J = mm_pos * dt;
+    sum->e_motor_mech_neg_J = mm_neg * dt;
+    sum->e_motor_elec_pos_J = me_pos * dt;
+    sum->e_motor_elec_neg_J = me_neg * dt;
+    sum->e_battery_pos_J = b_pos * dt;
+    sum->e_battery_neg_J = b_neg * dt;
+    sum->e_battery_J = (b_pos + b_neg) * dt;
+    sum->e_battery_chem_J = chem * dt;
+    sum->e_aux_J = aux * dt;
+    sum->loss_driveline_J = l_dl * dt;
+    sum->loss_motor_J = l_m * dt;
+    sum->loss_inverter_J = l_inv * dt;
+    sum->loss_battery_J = l_b * dt;
+    sum->loss_friction_J = l_f * dt;
+    sum->charge_Ah = amp * dt / 3600.0;
+    sum->distance_m = dist;
+    sum->distance_target_m = dist_t * dt;
+    sum->speed_deficit_max_mps = def_max;
+    sum->time_outside_band_s = outside_n * dt;
+    sum->p_wheel_peak_W = pk_w;
+    sum->p_motor_mech_peak_W = pk_m;
+    sum->p_battery_peak_W = pk_b;
+    sum->p_battery_min_W = mn_b;
+    sum->current_peak_A = pk_i;
+    sum->omega_motor_peak_radps = pk_wm;
+    sum->duration_s = nsteps ? (double)(nsteps - 1) * dt : 0.0;
     sum->soc_final = st.soc;
     sum->delta_soc = sum->soc0 - st.soc;
     sum->distance_deficit_m = sum->distance_target_m - sum->distance_m;
     sum->speed_deficit_mean_mps =
-        sum->n_trace_miss ? deficit_sum / (double)sum->n_trace_miss : 0.0;
+        sum->n_trace_miss ? def_sum / (double)sum->n_trace_miss : 0.0;
     sum->ratio_mean = moving ? ratio_sum / (double)moving : 0.0;
     sum->eff_motor_mean = sum->e_motor_elec_pos_J > 0.0
                               ? sum->e_motor_mech_pos_J / sum->e_motor_elec_pos_J
@@ -220,6 +255,6 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
                    sum->loss_friction_J + sum->e_aux_J;
     sum->audit_residual_J = sum->e_battery_chem_J - flows;
     sum->audit_residual_pct =
-        chem_abs > 0.0 ? 100.0 * sum->audit_residual_J / chem_abs : 0.0;
+        chem_abs > 0.0 ? 100.0 * sum->audit_residual_J / (chem_abs * dt) : 0.0;
     return status;
 }
