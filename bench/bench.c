@@ -5,9 +5,12 @@
  * for the whole-cycle call without a step buffer (the sweep case) and with
  * one (the case that writes every step).  Each figure is the best of
  * several repetitions of at least 0.2 s, so a busy machine inflates it
- * less.  Usage: levsim-bench [seconds-per-figure] */
+ * less.  Last, the whole range test (section 5.2) on ECE-15 (about 100
+ * repetitions) and on WMTC part 1 reduced.
+ * Usage: levsim-bench [seconds-per-figure] */
 #define _POSIX_C_SOURCE 199309L
 #include "levsim/levsim.h"
+#include "levsim/procedure.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -94,6 +97,24 @@ int main(int argc, char **argv)
         t = now_s() - t0;
     } while (t < min_s);
     printf("%-20s %7s %14.1f\n", "lev_step_advance", "-", 1e9 * t / (double)n);
+    /* the range test: repeat until the battery is empty */
+    for (int k = 0; k < 2; k++) {
+        const char *name = k ? "WMTC_PART1_REDUCED" : "ECE15";
+        lev_cycle c = {0};
+        if (lev_cycle_builtin(name, 1.0, &c, &err))
+            return 1;
+        lev_range_result r;
+        double best = 1e30;
+        for (int rep = 0; rep < 5; rep++) {
+            double a = now_s();
+            lev_range_test(m, &c, NULL, NULL, 0, NULL, NULL, &r, NULL);
+            double b = now_s() - a;
+            best = b < best ? b : best;
+        }
+        printf("range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
+               name, r.cycles, r.steps, 1e3 * best, 1e9 * best / (double)r.steps);
+        lev_cycle_free(&c);
+    }
     if (sink == 12345.678)
         puts("");
     free(m);

@@ -27,6 +27,30 @@ int cli_load_vehicle(const char *spec, char **sets, int nsets, lev_vehicle *v,
 /* Resolves --cycle (built-in name or CSV file). */
 int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err);
 
+/* Parses a finite number for option opt of command cmd; prints the error
+ * and returns -1 when it is not one. */
+int cli_parse_double(const char *cmd, const char *opt, const char *s,
+                     double *out);
+
+/* Table-driven option parsing shared by the subcommands. */
+enum { CLI_FLAG, CLI_STRING, CLI_NUMBER, CLI_LIST };
+#define CLI_LIST_MAX 256
+typedef struct cli_list {
+    int n;
+    char *item[CLI_LIST_MAX];
+} cli_list;
+typedef struct cli_option {
+    const char *name; /* "--cycle"; the table ends with a NULL name */
+    int kind;         /* CLI_FLAG: int*, CLI_STRING: const char**,
+                         CLI_NUMBER: double*, CLI_LIST: cli_list*      */
+    void *dst;
+} cli_option;
+
+/* Parses argv[1..argc) against opts.  Returns 0 when done, 1 when --help
+ * printed the help text, -1 after printing a usage error. */
+int cli_parse_options(const char *cmd, int argc, char **argv,
+                      const cli_option *opts, const char *help);
+
 /* Output files are written to "<path>.tmp" and renamed on success, so a
  * failure half-way never leaves a complete-looking file. */
 typedef struct cli_out {

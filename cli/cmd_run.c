@@ -1,7 +1,6 @@
 /* levsim run: one vehicle on one cycle. */
 #include "cli.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,81 +35,26 @@ static const char RUN_HELP[] =
     "Exit status: 0 ok; 1 usage; 2 unusable input; 3 the battery reached its\n"
     "SOC floor (summary and files cover the run up to there); 4 output error.\n";
 
-static int parse_double(const char *opt, const char *s, double *out)
-{
-    char *end;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(x)) {
-        fprintf(stderr, "levsim run: %s: '%s' is not a finite number\n", opt, s);
-        return -1;
-    }
-    *out = x;
-    return 0;
-}
-
 int cmd_run(int argc, char **argv)
 {
     const char *vehicle = NULL, *cycle = NULL, *out = NULL, *json = NULL;
-    int quiet = 0, nsets = 0;
-    char **sets = calloc((size_t)argc + 1, sizeof *sets);
+    int quiet = 0;
+    static cli_list sets; /* large: keep off the stack */
+    sets.n = 0;
     double dt = 1.0, band_kmh = 2.0, band_s = 1.0;
     lev_run_options opts;
     lev_run_options_default(&opts);
     int rc = EXIT_OK_;
-    if (!sets) {
-        fputs("levsim run: out of memory\n", stderr);
-        return EXIT_INPUT;
-    }
-
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int takes = 1;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(RUN_HELP, stdout);
-            free(sets);
-            return EXIT_OK_;
-        } else if (!strcmp(a, "--quiet")) {
-            quiet = 1;
-            takes = 0;
-        } else if (strcmp(a, "--vehicle") && strcmp(a, "--cycle") &&
-                   strcmp(a, "--out") && strcmp(a, "--json") &&
-                   strcmp(a, "--set") && strcmp(a, "--soc0") &&
-                   strcmp(a, "--dt") && strcmp(a, "--band-kmh") &&
-                   strcmp(a, "--band-s")) {
-            fprintf(stderr, "levsim run: unknown option '%s' (see levsim run --help)\n", a);
-            rc = EXIT_USAGE;
-        } else if (!val) {
-            fprintf(stderr, "levsim run: missing value for option %s\n", a);
-            rc = EXIT_USAGE;
-        } else if (!strcmp(a, "--vehicle")) {
-            vehicle = val;
-        } else if (!strcmp(a, "--cycle")) {
-            cycle = val;
-        } else if (!strcmp(a, "--out")) {
-            out = val;
-        } else if (!strcmp(a, "--json")) {
-            json = val;
-        } else if (!strcmp(a, "--set")) {
-            sets[nsets++] = (char *)val;
-        } else if (!strcmp(a, "--soc0")) {
-            if (parse_double(a, val, &opts.soc0)) rc = EXIT_USAGE;
-        } else if (!strcmp(a, "--dt")) {
-            if (parse_double(a, val, &dt)) rc = EXIT_USAGE;
-        } else if (!strcmp(a, "--band-kmh")) {
-            if (parse_double(a, val, &band_kmh)) rc = EXIT_USAGE;
-        } else if (!strcmp(a, "--band-s")) {
-            if (parse_double(a, val, &band_s)) rc = EXIT_USAGE;
-        }
-        if (rc)
-            break;
-        i += takes;
-    }
-    if (rc) {
-        free(sets);
-        return rc;
-    }
+    const cli_option options[] = {
+        {"--vehicle", CLI_STRING, &vehicle}, {"--cycle", CLI_STRING, &cycle},
+        {"--out", CLI_STRING, &out},         {"--json", CLI_STRING, &json},
+        {"--set", CLI_LIST, &sets},          {"--soc0", CLI_NUMBER, &opts.soc0},
+        {"--dt", CLI_NUMBER, &dt},           {"--band-kmh", CLI_NUMBER, &band_kmh},
+        {"--band-s", CLI_NUMBER, &band_s},   {"--quiet", CLI_FLAG, &quiet},
+        {NULL, 0, NULL}};
+    int p = cli_parse_options("run", argc, argv, options, RUN_HELP);
+    if (p)
+        return p > 0 ? EXIT_OK_ : EXIT_USAGE;
     opts.band_speed_mps = band_kmh / 3.6;
     opts.band_time_s = band_s;
 
@@ -124,7 +68,7 @@ int cmd_run(int argc, char **argv)
     lev_summary sum;
     int st = model ? LEV_OK : LEV_E_NOMEM;
     if (!st)
-        st = cli_load_vehicle(vehicle, sets, nsets, &veh, &derived, &err);
+        st = cli_load_vehicle(vehicle, sets.item, sets.n, &veh, &derived, &err);
     if (!st)
         st = cli_load_cycle(cycle, dt, &cyc, &err);
     if (!st)
@@ -160,6 +104,5 @@ done:
     free(steps);
     free(model);
     lev_cycle_free(&cyc);
-    free(sets);
     return rc;
 }

@@ -1,6 +1,9 @@
 /* Resolving --vehicle and --cycle arguments, shared by the subcommands. */
 #include "cli.h"
 
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
@@ -46,4 +49,70 @@ int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err)
     if (is_file(spec) || looks_like_path(spec))
         return lev_cycle_load(spec, dt_s, c, err);
     return lev_cycle_builtin(spec, dt_s, c, err);
+}
+
+int cli_parse_double(const char *cmd, const char *opt, const char *s,
+                     double *out)
+{
+    char *end;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(x)) {
+        fprintf(stderr, "levsim %s: %s: '%s' is not a finite number\n", cmd,
+                opt, s);
+        return -1;
+    }
+    *out = x;
+    return 0;
+}
+
+int cli_parse_options(const char *cmd, int argc, char **argv,
+                      const cli_option *opts, const char *help)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(help, stdout);
+            return 1;
+        }
+        const cli_option *o = opts;
+        while (o->name && strcmp(o->name, a))
+            o++;
+        if (!o->name) {
+            fprintf(stderr, "levsim %s: unknown option '%s' (see levsim %s "
+                    "--help)\n", cmd, a, cmd);
+            return -1;
+        }
+        if (o->kind == CLI_FLAG) {
+            *(int *)o->dst = 1;
+            continue;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "levsim %s: missing value for option %s\n", cmd, a);
+            return -1;
+        }
+        const char *val = argv[++i];
+        switch (o->kind) {
+        case CLI_STRING:
+            *(const char **)o->dst = val;
+            break;
+        case CLI_NUMBER:
+            if (cli_parse_double(cmd, a, val, (double *)o->dst))
+                return -1;
+            break;
+        case CLI_LIST: {
+            cli_list *l = o->dst;
+            if (l->n >= CLI_LIST_MAX) {
+                fprintf(stderr, "levsim %s: %s given more than %d times\n",
+                        cmd, a, CLI_LIST_MAX);
+                return -1;
+            }
+            l->item[l->n++] = (char *)val;
+            break;
+        }
+        default:
+            break;
+        }
+    }
+    return 0;
 }

@@ -8,6 +8,11 @@
 #define LEV_PRINTF(a, b) __attribute__((format(printf, a, b)))
 #else
 #define LEV_PRINTF(a, b)
+/* 1 when speed v at sample i lies outside the band [min - dv, max + dv]
+ * of the cycle over [t_i - dt_tol, t_i + dt_tol]. */
+int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
+                     double dt_tol);
+
 #endif
 
 /* Fills err (when not NULL) with file, line, field and a formatted message
@@ -17,6 +22,11 @@ int lev_fail(lev_error *err, int status, const char *file, int line,
 
 /* Reads a whole file into a NUL-terminated malloc'd buffer. */
 int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
+
+/* 1 when speed v at sample i lies outside the band [min - dv, max + dv]
+ * of the cycle over [t_i - dt_tol, t_i + dt_tol]. */
+int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
+                     double dt_tol);
 
 #endif
 

@@ -48,8 +48,8 @@ static void band_limits(const lev_cycle *c, size_t i, double tol, double *lo,
     *hi = mx;
 }
 
-static int outside_band(const lev_cycle *c, size_t i, double v, double dv,
-                        double dt_tol)
+int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
+                     double dt_tol)
 {
     double lo, hi;
     band_limits(c, i, dt_tol, &lo, &hi);
@@ -62,7 +62,7 @@ double lev_trace_time_outside(const lev_cycle *c, const lev_step *steps,
 {
     double t = 0.0;
     for (size_t i = 0; i < n && i < c->n; i++)
-        if (outside_band(c, i, steps[i].speed_mps, band_speed_mps, band_time_s))
+        if (lev_outside_band(c, i, steps[i].speed_mps, band_speed_mps, band_time_s))
             t += c->dt_s;
     return t;
 }
@@ -185,7 +185,7 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
                 def_max = deficit > def_max ? deficit : def_max;
                 def_sum += deficit;
                 /* a step on the trace is inside the band by definition */
-                if (outside_band(c, i, s->speed_mps, o->band_speed_mps,
+                if (lev_outside_band(c, i, s->speed_mps, o->band_speed_mps,
                                  o->band_time_s))
                     outside_n += 1.0;
             }

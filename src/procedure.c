@@ -1,0 +1,235 @@
+/* Test procedures: the energy figures of a cycle (thesis table 5.2) and the
+ * repeat-until-depleted range test with its mains recharge (section 5.2).
+ * docs/procedure.md gives the definitions. */
+#include "levsim/procedure.h"
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int lev_energy_figures_compute(const lev_model *m, const lev_cycle *c,
+                               double soc_a, double soc_b,
+                               lev_energy_figures *out, lev_error *err)
+{
+    memset(out, 0, sizeof *out);
+    const double soc0[2] = {soc_a, soc_b};
+    const double window = m->veh.soc_max - m->veh.soc_min;
+    for (int k = 0; k < 2; k++) {
+        lev_run_options o;
+        lev_run_options_default(&o);
+        o.soc0 = soc0[k];
+        lev_summary s;
+        int st = lev_run(m, c, &o, NULL, &s, err);
+        if (st)
+            return st; /* includes depletion within the one cycle */
+        if (k == 0) {
+            out->distance_m = s.distance_m;
+            out->energy_no_regen_J = s.e_wheel_pos_J;
+            out->energy_full_regen_J = s.e_wheel_pos_J + s.e_wheel_neg_J;
+            out->peak_power_W = s.p_motor_mech_peak_W;
+        }
+        out->soc_start[k] = soc0[k];
+        out->charge_Ah[k] = s.charge_Ah;
+        out->delta_soc[k] = s.delta_soc;
+        out->battery_Wh_per_km[k] = s.battery_Wh_per_km;
+        out->range_km[k] = s.delta_soc > 0.0
+                               ? s.distance_m / 1000.0 * window / s.delta_soc
+                               : INFINITY;
+    }
+    out->range_mean_km = 0.5 * (out->range_km[0] + out->range_km[1]);
+    return LEV_OK;
+}
+
+const char *lev_range_stop_name(int stop)
+{
+    switch (stop) {
+    case LEV_STOP_TRACE: return "trace";
+    case LEV_STOP_POWER: return "battery_power";
+    case LEV_STOP_FLOOR: return "soc_floor";
+    case LEV_STOP_MAX_CYCLES: return "max_cycles";
+    default: return "none";
+    }
+}
+
+void lev_range_options_default(lev_range_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->soc0 = 1.0;
+    o->band_speed_mps = 2.0 / 3.6;
+    o->band_time_s = 1.0;
+    o->excursion_max_s = 0.0;
+    o->strict = 0;
+    o->max_cycles = 10000;
+    o->charger_eff = 0.90;
+    o->charge_current_A = 0.0;
+}
+
+/* Energy into the terminals and I^2 R loss of a constant-current charge
+ * from soc_a up to soc_b: integrate (OCV + I R) I dt with
+ * dt = 3600 C dSOC / I (trapezoids, 1000 intervals). */
+static void recharge(const lev_vehicle *v, double soc_a, double soc_b,
+                     double current_A, double *term_J, double *loss_J)
+{
+    *term_J = 0.0;
+    *loss_J = 0.0;
+    if (!(soc_b > soc_a))
+        return;
+    const int n = 1000;
+    double h = (soc_b - soc_a) / n, q = 3600.0 * v->capacity_Ah * h;
+    for (int k = 0; k <= n; k++) {
+        double soc = soc_a + h * k, w = (k == 0 || k == n) ? 0.5 : 1.0;
+        double ocv = lev_table1_eval(&v->battery_ocv, soc, NULL);
+        double r = lev_table1_eval(&v->battery_r, soc, NULL);
+        *term_J += w * (ocv + current_A * r) * q;
+        *loss_J += w * current_A * r * q;
+    }
+}
+
+int lev_range_test(const lev_model *m, const lev_cycle *c,
+                   const lev_range_options *o, lev_range_cycle *rows,
+                   size_t rows_cap, lev_step_callback cb, void *user,
+                   lev_range_result *res, lev_error *err)
+{
+    lev_range_options def;
+    if (!o) {
+        lev_range_options_default(&def);
+        o = &def;
+    }
+    memset(res, 0, sizeof *res);
+    const lev_vehicle *v = &m->veh;
+    if (!c || c->n < 2 || !c->speed_mps)
+        return lev_fail(err, LEV_E_INVALID, c ? c->name : "", 0, "cycle",
+                        "the range test needs a cycle of at least 2 samples");
+    if (!(o->soc0 > v->soc_min && o->soc0 <= v->soc_max))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "soc0",
+                        "must be above the floor %g and at most %g, is %g",
+                        v->soc_min, v->soc_max, o->soc0);
+    if (!(o->band_speed_mps >= 0.0 && o->band_time_s >= 0.0 &&
+          o->excursion_max_s >= 0.0 && isfinite(o->band_speed_mps) &&
+          isfinite(o->band_time_s) && isfinite(o->excursion_max_s)))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "band",
+                        "tolerance band and excursion must be >= 0");
+    if (o->max_cycles < 1)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "max_cycles",
+                        "must be at least 1, is %d", o->max_cycles);
+    if (!(o->charger_eff > 0.0 && o->charger_eff <= 1.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "charger_eff",
+                        "must be above 0 and at most 1, is %g", o->charger_eff);
+    double i_ch = o->charge_current_A > 0.0 ? o->charge_current_A
+                                            : v->capacity_Ah / 10.0;
+    if (!isfinite(i_ch))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "charge_current_A",
+                        "must be a finite current, is %g", o->charge_current_A);
+    unsigned char *ref = calloc(c->n, 1);
+    if (!ref)
+        return lev_fail(err, LEV_E_NOMEM, c->name, 0, "", "out of memory");
+
+    const double dt = c->dt_s, cyc_s = (double)(c->n - 1) * dt;
+    lev_state st;
+    lev_state_init(m, &st, o->soc0);
+    lev_step step;
+    int stop = LEV_STOP_NONE, status = LEV_OK;
+    double run_s = 0.0, dist = 0.0, e_batt = 0.0, amp_s = 0.0;
+    int rep;
+    for (rep = 0; rep < o->max_cycles && !stop; rep++) {
+        lev_range_cycle row;
+        memset(&row, 0, sizeof row);
+        row.index = rep + 1;
+        row.soc_start = st.soc;
+        size_t i;
+        for (i = rep ? 1 : 0; i < c->n; i++) {
+            double grade = c->grade_rad ? c->grade_rad[i] : v->grade_rad;
+            int rc = lev_step_advance(m, &st, c->speed_mps[i], grade, dt, &step);
+            if (rc == LEV_E_INVALID) {
+                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
+                                  "sample %zu: speed %g m/s or grade %g rad "
+                                  "is not usable", i + 1, c->speed_mps[i], grade);
+                stop = LEV_STOP_NONE;
+                goto out;
+            }
+            step.time_s = rep * cyc_s + (double)i * dt;
+            res->steps++;
+            if (cb)
+                cb(user, rep, &step);
+            if (rep == 0 && i == 0)
+                continue; /* the initial point: no time passes */
+
+            double pc = step.ocv_V * step.current_A;
+            row.distance_m += step.distance_m;
+            row.charge_Ah += step.current_A * dt / 3600.0;
+            row.battery_Wh += step.p_battery_W * dt / 3600.0;
+            row.internal_Wh += pc * dt / 3600.0;
+
+            int outside = (step.flags & LEV_F_TRACE_MISS) &&
+                          lev_outside_band(c, i, step.speed_mps,
+                                           o->band_speed_mps, o->band_time_s);
+            if (outside)
+                row.outside_band_s += dt;
+            if (rep == 0)
+                ref[i] = (unsigned char)outside;
+            /* on a full battery the vehicle's own limits are the reference:
+             * only excursions it did not make then end the test */
+            int counts = outside && (o->strict || !ref[i]);
+            run_s = counts ? run_s + dt : 0.0;
+            if (counts && run_s > o->excursion_max_s + 1e-9)
+                stop = (step.flags & LEV_F_BATT_LIMIT) ? LEV_STOP_POWER
+                                                       : LEV_STOP_TRACE;
+            if (rc == LEV_E_DEPLETED)
+                stop = LEV_STOP_FLOOR;
+            if (stop) {
+                res->stop_time_s = step.time_s;
+                break;
+            }
+        }
+        row.complete = i >= c->n;
+        row.soc_end = st.soc;
+        double km = row.distance_m / 1000.0;
+        row.Wh_per_km = km > 0.0 ? row.battery_Wh / km : 0.0;
+        row.internal_Wh_per_km = km > 0.0 ? row.internal_Wh / km : 0.0;
+        row.Ah_per_km = km > 0.0 ? row.charge_Ah / km : 0.0;
+        if (rows && (size_t)rep < rows_cap) {
+            rows[rep] = row;
+            res->rows = (size_t)rep + 1;
+        }
+        if (rep == 0)
+            res->outside_first_cycle_s = row.outside_band_s;
+        dist += row.distance_m;
+        e_batt += row.battery_Wh;
+        amp_s += row.charge_Ah;
+        if (row.complete)
+            res->cycles_complete++;
+        else
+            res->cycles = res->cycles_complete +
+                          (cyc_s > 0.0 ? (step.time_s - rep * cyc_s) / cyc_s : 0.0);
+    }
+    if (!stop) {
+        stop = LEV_STOP_MAX_CYCLES;
+        res->stop_time_s = rep * cyc_s;
+    }
+    if (res->cycles == 0.0)
+        res->cycles = res->cycles_complete;
+
+    res->stop_reason = stop;
+    res->range_km = dist / 1000.0;
+    res->duration_s = res->stop_time_s;
+    res->soc_end = st.soc;
+    res->charge_Ah = amp_s;
+    res->battery_Wh = e_batt;
+    res->battery_Wh_per_km = dist > 0.0 ? e_batt / (dist / 1000.0) : 0.0;
+    /* recharge back to the starting SOC at constant current */
+    res->recharge_current_A = i_ch;
+    double soc_from = st.soc; /* the last step may pass the floor a little */
+    double dsoc = o->soc0 - soc_from;
+    res->recharge_time_h = dsoc > 0.0 ? v->capacity_Ah * dsoc / i_ch : 0.0;
+    double term_J, loss_J;
+    recharge(v, soc_from, o->soc0, i_ch, &term_J, &loss_J);
+    res->recharge_battery_Wh = term_J / 3600.0;
+    res->recharge_loss_Wh = loss_J / 3600.0;
+    res->mains_Wh = res->recharge_battery_Wh / o->charger_eff;
+    res->charger_loss_Wh = res->mains_Wh - res->recharge_battery_Wh;
+    res->mains_Wh_per_km = dist > 0.0 ? res->mains_Wh / (dist / 1000.0) : 0.0;
+out:
+    free(ref);
+    return status;
+}

@@ -1,0 +1,36 @@
+# levsim range and levsim cycle: the test procedure and cycle statistics.
+. "$(dirname "$0")/lib.inc" "$@"
+
+expect 0 "stopped by" -- "$LEVSIM" range --json "$TMP/r.json" --table "$TMP/t.csv"
+for key in range_km cycles stop_reason battery_Wh_per_km mains_Wh_per_km \
+    energy_request_no_regen_kJ energy_request_full_regen_kJ peak_power_request_kW mean_range_km; do
+  check "range json has $key" grep -q "\"$key\"" "$TMP/r.json"
+done
+check "stopped at the SOC floor" grep -q '"stop_reason": "soc_floor"' "$TMP/r.json"
+# the per-repetition table: a header and one row per repetition
+reps=$(sed -n 's/.*"cycles_complete": \([0-9]*\).*/\1/p' "$TMP/r.json")
+check "table rows = repetitions + 1 partial ($reps)" test "$(wc -l < "$TMP/t.csv")" -eq $((reps + 2))
+# mains consumption exceeds battery consumption
+bw=$(sed -n 's/.*"battery_Wh_per_km": \([0-9.]*\).*/\1/p' "$TMP/r.json")
+mw=$(sed -n 's/.*"mains_Wh_per_km": \([0-9.]*\).*/\1/p' "$TMP/r.json")
+check "mains $mw > battery $bw Wh/km" awk -v b="$bw" -v m="$mw" 'BEGIN { exit !(m > b) }'
+expect 0 "stopped by                trace" -- "$LEVSIM" range --strict
+expect 0 "excursions up to 1.999 s" -- "$LEVSIM" range --wmtc --cycle ECE15x4_UDC
+expect 0 "at 7.0 A" -- "$LEVSIM" range --cycle ECE15 --charge-current-A 7 --max-cycles 2
+"$LEVSIM" range --cycle ECE15 --max-cycles 2 --quiet --out "$TMP/steps.csv"
+check "range steps csv: 196 + 195 rows + header" test "$(wc -l < "$TMP/steps.csv")" -eq 392
+expect 1 "whole number" -- "$LEVSIM" range --max-cycles 0.5
+expect 1 "unknown option" -- "$LEVSIM" range --bogus
+expect 2 "charger_eff" -- "$LEVSIM" range --charger-eff 2
+
+expect 0 "max speed" -- "$LEVSIM" cycle stats ECE15
+expect 0 "median" -- "$LEVSIM" cycle stats ECE15 EUDC WMTC_PART1_REDUCED
+expect 0 "idle below 0.50 km/h" -- "$LEVSIM" cycle stats --stop-kmh 0.5 ECE15
+"$LEVSIM" cycle stats ECE15 --json "$TMP/s.json" --safd "$TMP/safd.csv" > /dev/null
+check "stats json" grep -q '"v_mean_kmh": 18.7' "$TMP/s.json"
+check "safd csv: header + 30 x 24 cells" test "$(wc -l < "$TMP/safd.csv")" -eq 721
+expect 0 "micro-trips of ECE15 (idle below 1.00 km/h): 3" -- "$LEVSIM" cycle microtrips ECE15
+expect 1 "name at least one cycle" -- "$LEVSIM" cycle stats
+expect 1 "unknown subcommand" -- "$LEVSIM" cycle bogus
+expect 2 "cannot open" -- "$LEVSIM" cycle stats "$TMP/nothing.csv"
+finish
