@@ -73,7 +73,8 @@ int cmd_run(int argc, char **argv)
         st = cli_load_cycle(cycle, dt, &cyc, &err);
     if (!st)
         st = lev_model_init(model, &veh, &err);
-    if (!st && !(steps = calloc(cyc.n, sizeof *steps)))
+    /* the step buffer only when the steps are written */
+    if (!st && out && !(steps = calloc(cyc.n, sizeof *steps)))
         st = LEV_E_NOMEM;
     if (st) {
         fprintf(stderr, "levsim run: %s\n",
@@ -90,6 +91,11 @@ int cmd_run(int argc, char **argv)
     }
     if (!quiet)
         print_summary(stdout, &veh, &cyc, &sum, &opts, &derived);
+    if (fabs(sum.audit_residual_pct) > 0.1) {
+        fprintf(stderr, "levsim run: the energy audit does not close: residual "
+                        "%.3g %% of the battery throughput\n", sum.audit_residual_pct);
+        rc = EXIT_INPUT;
+    }
     if (out && write_steps_csv(out, steps, sum.steps))
         rc = EXIT_OUTPUT;
     if (json && write_summary_json(json, &veh, &cyc, &sum, &opts, st))

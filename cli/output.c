@@ -170,6 +170,10 @@ int write_summary_json(const char *path, const lev_vehicle *v,
     jnum(f, "loss_friction_brake_kWh", s->loss_friction_J / kWh, 0);
     jnum(f, "audit_residual_kWh", s->audit_residual_J / kWh, 0);
     jnum(f, "audit_residual_pct", s->audit_residual_pct, 0);
+    jnum(f, "kinetic_energy_change_kWh", s->ke_change_J / kWh, 0);
+    jnum(f, "inertia_end_speed_bias_kWh", s->inertia_bias_J / kWh, 0);
+    jnum(f, "mech_closure_residual_kWh", s->mech_residual_J / kWh, 0);
+    jnum(f, "charge_closure_residual_Ah", s->charge_residual_Ah, 0);
     jnum(f, "battery_Wh_per_km", s->battery_Wh_per_km, 0);
     jnum(f, "charge_Ah", s->charge_Ah, 0);
     jnum(f, "soc0", s->soc0, 0);
@@ -268,6 +272,14 @@ void print_summary(FILE *f, const lev_vehicle *v, const lev_cycle *c,
     fprintf(f, "  friction brakes    %10.3f\n", s->loss_friction_J / Wh);
     fprintf(f, "  residual           %10.3g   (%.2g %% of the battery throughput)\n",
             s->audit_residual_J / Wh, s->audit_residual_pct);
+    fprintf(f, "\nindependent closures\n");
+    fprintf(f, "  kinetic energy     %10.3f Wh change; inertia work - change - end-speed "
+               "bias %.3g Wh\n",
+            s->ke_change_J / Wh, s->mech_residual_J / Wh);
+    fprintf(f, "  inertia, end-speed bias %5.3f Wh   (1/2 M sum dv^2; 0 with "
+               "[model] speed_point = \"mid\")\n", s->inertia_bias_J / Wh);
+    fprintf(f, "  charge             %10.4f Ah; minus delta SOC x capacity: %.3g Ah\n",
+            s->charge_Ah, s->charge_residual_Ah);
     if (s->depleted)
         fprintf(f, "\nbattery depleted at t = %.0f s\n", s->depleted_time_s);
 }

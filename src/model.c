@@ -258,6 +258,27 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
             flags |= LEV_F_REGEN_BLOCKED;
         } else {
             t_m = t_req < -t_avail ? -t_avail : t_req;
+            if (s->started && w_m > 0.0) {
+                /* the battery may take at most the charge that brings it to
+                 * soc_max this step: the motor brakes less, friction more */
+                double i_min = -(p->soc_max - s->soc) / (cx->dt * m->inv_capacity_As);
+                double p_min = cx->ocv * i_min - cx->res * i_min * i_min;
+                double p_elec_min = (p_min - m->p_aux_dc_W) / p->inverter_eff;
+                double t_cap = 0.0;
+                if (p_elec_min < 0.0) {
+                    t_cap = t_m;
+                    for (int k = 0; k < 4; k++) { /* eta_m depends on T */
+                        int o2 = 0;
+                        double eta = eval2(&m->ax_eff_t, &m->ax_eff_w, &p->motor_eff,
+                                           t_cap, w_m, &o2);
+                        t_cap = p_elec_min / (eta * w_m);
+                    }
+                }
+                if (t_cap > t_m) {
+                    t_m = t_cap;
+                    flags |= LEV_F_REGEN_BLOCKED;
+                }
+            }
         }
         t_fric = t_req - t_m;
         /* friction: driven axle's share, plus the driving axle's part the
@@ -377,7 +398,8 @@ static int chain_excess(const lev_model *m, const lev_state *s, double v,
 
 /* Highest speed in [lo, hi] whose demand is feasible, given feasible(lo)
  * and !feasible(hi): Illinois (regula falsi with halving) on the excess,
- * falling back to bisection when the bracket stops shrinking, to 1e-9 m/s. */
+ * falling back to bisection when the bracket stops shrinking, to 1e-8 of
+ * the speed (relative), or to within 1e-9 of the limit. */
 static double solve_speed(const lev_model *m, const lev_state *s,
                           const step_ctx *cx, double lo, double f_lo,
                           double hi, double f_hi)
@@ -420,8 +442,8 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out)
 {
     /* comparisons are false for NaN, so this also rejects NaN and inf */
-    if (!(v_target_mps >= 0.0 && v_target_mps < 1e3 && grade_rad > -1.6 &&
-          grade_rad < 1.6 && dt_s > 0.0 && dt_s < 1e6))
+    if (!(v_target_mps >= 0.0 && v_target_mps < 1e3 && grade_rad > -0.8 &&
+          grade_rad < 0.8 && dt_s > 0.0 && dt_s < 1e6))
         return LEV_E_INVALID;
     const lev_vehicle *p = &m->veh;
     step_ctx cx;
@@ -507,12 +529,26 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
         out->flags |= LEV_F_MAP_OUTSIDE;
 
     unsigned flags = out->flags;
-    if (first_lim & LIM_TORQUE)
-        flags |= LEV_F_TORQUE_LIMIT;
-    if ((first_lim | lim) & LIM_BATTERY)
-        flags |= LEV_F_BATT_LIMIT;
-    if (first_lim & LIM_SPEED)
-        flags |= LEV_F_SPEED_LIMIT;
+    if (first_lim) {
+        /* report the limit that binds at the speed reached, not every one
+         * the demand at the cycle speed exceeded */
+        int binds = 0;
+        if (out->torque_req_Nm > 0.0 &&
+            out->torque_req_Nm >= fabs(out->torque_peak_Nm) * (1.0 - 1e-6))
+            binds |= LIM_TORQUE;
+        if (out->p_battery_W >= out->p_battery_max_W * (1.0 - 1e-6))
+            binds |= LIM_BATTERY;
+        if (p->max_speed_mps > 0.0 && out->speed_mps >= p->max_speed_mps * (1.0 - 1e-9))
+            binds |= LIM_SPEED;
+        if (!binds)
+            binds = first_lim; /* within the solve's tolerance of a limit */
+        if (binds & LIM_TORQUE)
+            flags |= LEV_F_TORQUE_LIMIT;
+        if ((binds | lim) & LIM_BATTERY)
+            flags |= LEV_F_BATT_LIMIT;
+        if (binds & LIM_SPEED)
+            flags |= LEV_F_SPEED_LIMIT;
+    }
     if (lim & LIM_STALL || first_lim & LIM_STALL)
         flags |= LEV_F_STALL;
     if (v_target_mps - out->speed_mps > 1e-6)

@@ -61,7 +61,7 @@ double lev_trace_time_outside(const lev_cycle *c, const lev_step *steps,
                               double band_time_s)
 {
     double t = 0.0;
-    for (size_t i = 0; i < n && i < c->n; i++)
+    for (size_t i = 1; i < n && i < c->n; i++) /* step 0 takes no time */
         if (lev_outside_band(c, i, steps[i].speed_mps, band_speed_mps, band_time_s))
             t += c->dt_s;
     return t;
@@ -100,9 +100,10 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
                         "initial SOC must be above the floor %g and at most "
                         "1, is %g", m->veh.soc_min, o->soc0);
     if (!(isfinite(o->band_speed_mps) && o->band_speed_mps >= 0.0 &&
-          isfinite(o->band_time_s) && o->band_time_s >= 0.0))
+          o->band_time_s >= 0.0 && o->band_time_s <= 60.0))
         return lev_fail(err, LEV_E_INVALID, "", 0, "band",
-                        "trace band must be >= 0 in speed and time");
+                        "trace band must be >= 0 in speed and from 0 to 60 s "
+                        "in time");
 
     /* Power sums over the steps, multiplied by dt once at the end; kept in
      * locals, which the compiler can hold in registers (it cannot through a
@@ -112,7 +113,7 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
     double l_dl = 0, l_m = 0, l_inv = 0, l_b = 0, l_f = 0, amp = 0;
     double dist = 0, dist_t = 0, def_max = 0, def_sum = 0, outside_n = 0;
     double pk_w = 0, pk_m = 0, pk_b = 0, mn_b = 0, pk_i = 0, pk_wm = 0;
-    double ratio_sum = 0.0;
+    double ratio_sum = 0.0, w_inertia = 0.0, dv2 = 0.0, v_first = 0.0, v_last = 0.0;
     size_t moving = 0, nsteps = 0;
     lev_summary acc; /* flag counts, depletion */
     memset(&acc, 0, sizeof acc);
@@ -136,9 +137,15 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         }
         s->time_s = (double)i * dt;
         nsteps++;
+        v_last = s->speed_mps;
         if (i == 0) { /* the initial operating point: no time passes */
+            v_first = s->speed_mps;
             if (s->flags)
                 add_flags(&acc, s->flags);
+            if (s->flags & LEV_F_TRACE_MISS) {
+                def_max = s->speed_target_mps - s->speed_mps;
+                def_sum = def_max;
+            }
             continue;
         }
 
@@ -163,6 +170,8 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         l_f += s->loss_friction_W;
         amp += s->current_A;
         dist += s->distance_m;
+        w_inertia += s->f_inertia_N * s->distance_m;
+        dv2 += s->accel_mps2 * s->accel_mps2;
         dist_t += mid ? 0.5 * (c->speed_mps[i] + c->speed_mps[i - 1])
                       : c->speed_mps[i];
 
@@ -254,6 +263,15 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
                    sum->loss_inverter_J + sum->loss_battery_J +
                    sum->loss_friction_J + sum->e_aux_J;
     sum->audit_residual_J = sum->e_battery_chem_J - flows;
+    double mat = m->mass_at_kg;
+    sum->ke_change_J = 0.5 * mat * (v_last * v_last - v_first * v_first);
+    sum->inertia_bias_J = mid ? 0.0 : 0.5 * mat * dv2 * dt * dt;
+    /* with component inertias the apparent mass moves with the ratio: the
+     * closure holds for C_at only */
+    sum->mech_residual_J = m->has_inertia ? 0.0
+        : w_inertia - sum->ke_change_J - sum->inertia_bias_J;
+    sum->charge_residual_Ah =
+        sum->charge_Ah - sum->delta_soc * m->veh.capacity_Ah;
     sum->audit_residual_pct =
         chem_abs > 0.0 ? 100.0 * sum->audit_residual_J / (chem_abs * dt) : 0.0;
     return status;

@@ -83,11 +83,19 @@ void lev_build_motor_eff_map(lev_vehicle *v)
     double scale = v->motor_peak_power_W / REF_PEAK_POWER_W;
     double t_top = ceil(v->motor_peak_torque_Nm * 1.1);
     double w_top = v->motor_max_speed_radps;
-    const int nt = 33, nw = 20; /* torque -t_top..t_top, speed 0..w_top */
+    /* torque nodes as fractions of t_top, dense near zero where the
+     * efficiency changes fastest (light load: cruising, coasting) */
+    static const double FRAC[] = {0.005, 0.01, 0.02, 0.035, 0.05, 0.075, 0.1,
+                                  0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8,
+                                  0.9, 1.0};
+    const int nf = (int)(sizeof FRAC / sizeof *FRAC), nt = 2 * nf + 1, nw = 20;
     m->nx = nt;
     m->ny = nw;
-    for (int i = 0; i < nt; i++)
-        m->x[i] = -t_top + 2.0 * t_top * i / (nt - 1);
+    for (int k = 0; k < nf; k++) {
+        m->x[nf - 1 - k] = -t_top * FRAC[k];
+        m->x[nf + 1 + k] = t_top * FRAC[k];
+    }
+    m->x[nf] = 0.0;
     for (int j = 0; j < nw; j++)
         m->y[j] = w_top * j / (nw - 1);
     for (int i = 0; i < nt; i++) {
@@ -332,8 +340,8 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
                lev_table1_check(&v->gearbox_eff, "gearbox.eff", err)) {
         c.status = LEV_E_INVALID;
     }
-    table_range(&c, "gearbox.eff", v->gearbox_eff.y, v->gearbox_eff.n, 1e-6,
-                1.0, "an efficiency must be above 0 and at most 1");
+    table_range(&c, "gearbox.eff", v->gearbox_eff.y, v->gearbox_eff.n, 0.01,
+                1.0, "an efficiency must be from 0.01 to 1");
 
     positive(&c, "motor.peak_power_W", v->motor_peak_power_W);
     positive(&c, "motor.rated_power_W", v->motor_rated_power_W);
@@ -348,17 +356,40 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
     table_range(&c, "motor.torque_peak_Nm", v->motor_peak_torque.y,
                 v->motor_peak_torque.n, 0.0, 1e6,
                 "peak torque must be >= 0 (the curve is symmetric)");
+    /* the curve must cover the motor's speed range and stay within its
+     * peak power (0.5 % for rounding of given curves) */
+    if (!c.status && v->motor_peak_torque.n >= 2 &&
+        v->motor_peak_torque.x[v->motor_peak_torque.n - 1] <
+            v->motor_max_speed_radps * (1.0 - 1e-9))
+        bad(&c, "motor.torque_speed_radps",
+            "the peak-torque curve ends at %g rad/s, below the motor's "
+            "max_speed: give it up to the maximum speed",
+            v->motor_peak_torque.x[v->motor_peak_torque.n - 1]);
+    for (int i = 0; i < v->motor_peak_torque.n && !c.status; i++) {
+        double pw = v->motor_peak_torque.x[i] * v->motor_peak_torque.y[i];
+        if (pw > v->motor_peak_power_W * 1.005) {
+            char fmt[160];
+            snprintf(fmt, sizeof fmt, "point %d gives %%g W, above the peak "
+                     "power %g W", i + 1, v->motor_peak_power_W);
+            bad(&c, "motor.torque_peak_Nm", fmt, pw);
+        }
+    }
     if (!c.status && lev_table2_check(&v->motor_eff, "motor.eff", err))
         c.status = LEV_E_INVALID;
     table_range(&c, "motor.eff", v->motor_eff.z,
-                v->motor_eff.nx * v->motor_eff.ny, 1e-6, 1.0,
-                "an efficiency must be above 0 and at most 1");
+                v->motor_eff.nx * v->motor_eff.ny, 0.01, 1.0,
+                "an efficiency must be from 0.01 to 1");
     if (v->derate != LEV_DERATE_TIMER && v->derate != LEV_DERATE_NONE)
         bad(&c, "motor.derate", "unknown derate kind %g", v->derate);
     positive(&c, "motor.derate_after_s", v->derate_after_s);
     nonneg(&c, "motor.derate_recovery", v->derate_recovery);
 
     fraction(&c, "inverter.eff", v->inverter_eff);
+    if (!c.status && v->inverter_eff < 0.01)
+        bad(&c, "inverter.eff", "must be from 0.01 to 1, is %g", v->inverter_eff);
+    if (!c.status && v->final_drive_eff < 0.01)
+        bad(&c, "driveline.final_drive_eff", "must be from 0.01 to 1, is %g",
+            v->final_drive_eff);
     nonneg(&c, "aux.power_W", v->aux_power_W);
 
     positive(&c, "battery.capacity_Ah", v->capacity_Ah);
@@ -374,6 +405,20 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
           v->soc_max <= 1.0 && v->soc_min < v->soc_max))
         bad(&c, "battery.soc_min",
             "need 0 <= soc_min < soc_max <= 1 (soc_min is %g)", v->soc_min);
+    /* the battery must at least feed the auxiliaries at every SOC, or no
+     * step could balance its power */
+    for (int i = 0; i < v->battery_ocv.n && !c.status; i++) {
+        double soc = v->battery_ocv.x[i];
+        double ocv = v->battery_ocv.y[i];
+        double r = lev_table1_eval(&v->battery_r, soc, NULL);
+        double p_max = ocv * ocv / (4.0 * r);
+        if (v->aux_power_W / v->inverter_eff >= p_max) {
+            char fmt[200];
+            snprintf(fmt, sizeof fmt, "%%g W through the inverter is more than "
+                     "the battery can give at SOC %g (OCV^2/4R = %g W)", soc, p_max);
+            bad(&c, "aux.power_W", fmt, v->aux_power_W / v->inverter_eff);
+        }
+    }
 
     if (c.status && err && file && *file && !err->file[0]) {
         /* table checks do not know the file; add it */

@@ -337,7 +337,9 @@ static void depletion(void)
     CHECK(s.depleted);
     CHECK(s.steps < n);
     CHECK(s.soc_final <= 0.0);
-    CHECK(s.soc_final > -0.2); /* one step past the floor at most */
+    /* past the floor by at most the last step's charge */
+    const lev_step *last = &steps[s.steps - 1];
+    CHECK(s.soc_final >= -last->current_A * 1.0 / (3600.0 * 0.05) - 1e-12);
     CHECK_CONTAINS(err.message, "SOC floor");
     CHECK_CONTAINS(err.message, "t = ");
 }
@@ -411,6 +413,111 @@ static void stall_on_a_wall(void)
         CHECK_NEAR(steps[i].speed_mps, 0.0, 1e-9);
 }
 
+static void soc_never_above_max(void)
+{
+    /* a long 8 % descent at constant speed from just below full: the
+     * regeneration tapers so the SOC reaches soc_max and stays there */
+    lev_vehicle_default(&veh);
+    veh.aux_power_W = 0.0;
+    size_t n = 600;
+    for (size_t i = 0; i < n; i++) {
+        speed[i] = 8.0;
+        grade[i] = -atan(0.08);
+    }
+    lev_summary s;
+    CHECK_INT(run(n, 1, 0.999, &s, NULL), LEV_OK);
+    double top = 0.0;
+    for (size_t i = 0; i < n; i++)
+        top = fmax(top, steps[i].soc);
+    CHECK(top <= 1.0 + 1e-9);
+    CHECK(top > 1.0 - 1e-6); /* it did fill up */
+    CHECK(s.n_regen_blocked > 0);
+    CHECK(fabs(s.audit_residual_pct) < 1e-6);
+    /* blocked steps brake by friction: no charge flows into a full pack */
+    for (size_t i = 1; i < n; i++)
+        if (steps[i - 1].soc >= 1.0 - 1e-12)
+            CHECK(steps[i].current_A >= -1e-6);
+}
+
+static void physical_checks(void)
+{
+    lev_error err;
+    /* auxiliaries the battery cannot feed: 60^2 / (4 * 10) = 90 W at SOC 0 */
+    lev_vehicle_default(&veh);
+    for (int i = 0; i < veh.battery_r.n; i++)
+        veh.battery_r.y[i] = 10.0;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "aux.power_W");
+    CHECK_CONTAINS(err.message, "OCV^2/4R");
+    lev_vehicle_default(&veh);
+    veh.inverter_eff = 1e-300;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "inverter.eff");
+    /* a peak-torque curve that stops short of the motor's top speed, or
+     * gives more than the peak power */
+    lev_vehicle_default(&veh);
+    veh.motor_peak_torque.n = 2;
+    veh.motor_peak_torque.x[0] = 0.0;
+    veh.motor_peak_torque.x[1] = 100.0;
+    veh.motor_peak_torque.y[0] = veh.motor_peak_torque.y[1] = 37.0;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "ends at 100 rad/s");
+    veh.motor_peak_torque.x[1] = 1000.0;
+    CHECK_INT(lev_model_init(&model, &veh, &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "above the peak power");
+}
+
+static void trace_miss_at_the_first_step(void)
+{
+    /* a cycle that starts above the governed 50 km/h: every step, the
+     * first included, is 30 km/h short */
+    lev_vehicle_default(&veh);
+    size_t n = 3;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 80.0 / 3.6;
+    lev_summary s;
+    CHECK_INT(run(n, 0, 1.0, &s, NULL), LEV_OK);
+    CHECK_INT(s.n_trace_miss, 3);
+    CHECK_NEAR(s.speed_deficit_max_mps * 3.6, 30.0, 1e-6);
+    CHECK_NEAR(s.speed_deficit_mean_mps * 3.6, 30.0, 1e-6);
+    /* time outside the band: the two 1 s intervals (step 0 takes none) */
+    CHECK_NEAR(s.time_outside_band_s, 2.0, 0.0);
+    lev_cycle c = {.name = "t", .dt_s = 1.0, .n = n, .speed_mps = speed};
+    CHECK_NEAR(lev_trace_time_outside(&c, steps, n, 2.0 / 3.6, 1.0), 2.0, 0.0);
+    /* governed, not torque-limited: the binding limit is reported */
+    CHECK_INT(s.n_speed_limit, 3);
+    CHECK_INT(s.n_torque_limit, 0);
+}
+
+static void closures(void)
+{
+    /* a lossless triangle trip 0 -> 10 -> 0 m/s: no rolling, drag or
+     * auxiliaries; with the mean speed point the net wheel energy is 0 and
+     * with the end speed point it is exactly the reported bias */
+    lev_vehicle_default(&veh);
+    veh.rolling_coef = 0.0;
+    veh.drag_coef = 0.0;
+    veh.aux_power_W = 0.0;
+    size_t n = 21;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = i <= 10 ? (double)i : (double)(20 - i);
+    lev_summary s;
+    veh.speed_point = LEV_SPEED_MID;
+    CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+    CHECK_NEAR(s.e_wheel_pos_J + s.e_wheel_neg_J, 0.0, 1e-9);
+    CHECK_NEAR(s.inertia_bias_J, 0.0, 0.0);
+    CHECK_NEAR(s.mech_residual_J, 0.0, 1e-9);
+    veh.speed_point = LEV_SPEED_END;
+    CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+    /* 20 steps of |dv| = 1 m/s: 1/2 * 898 * 1.05 * 20 J */
+    CHECK_NEAR(s.inertia_bias_J, 0.5 * 898.0 * 1.05 * 20.0, 1e-9);
+    CHECK_NEAR(s.e_wheel_pos_J + s.e_wheel_neg_J, s.inertia_bias_J, 1e-9);
+    CHECK_NEAR(s.mech_residual_J, 0.0, 1e-9);
+    CHECK_NEAR(s.ke_change_J, 0.0, 0.0);
+    /* the charge against the SOC */
+    CHECK_NEAR(s.charge_residual_Ah, 0.0, 1e-12);
+}
+
 int main(void)
 {
     constant_speed_flat();
@@ -426,5 +533,9 @@ int main(void)
     depletion();
     bad_inputs();
     stall_on_a_wall();
+    soc_never_above_max();
+    physical_checks();
+    trace_miss_at_the_first_step();
+    closures();
     return CHECK_DONE();
 }

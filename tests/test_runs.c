@@ -67,6 +67,10 @@ static void eudc_not_followed_above_50(void)
     CHECK(s.time_outside_band_s > 200.0);
     CHECK(s.distance_deficit_m > 1500.0);
     CHECK(s.n_speed_limit > 0);
+    /* the governor binds, not the motor's torque */
+    CHECK_INT(s.n_torque_limit, 0);
+    CHECK_NEAR(s.charge_residual_Ah, 0.0, 1e-9);
+    CHECK(fabs(s.mech_residual_J) < 1e-6 * s.e_wheel_pos_J);
     free(st);
     lev_cycle_free(&c);
 }
@@ -87,6 +91,11 @@ static void audit_on_every_builtin_cycle(void)
             CHECK_(fabs(s.audit_residual_pct) < 1e-6, "%s: audit residual %g %%",
                    *n, s.audit_residual_pct);
             CHECK(s.e_battery_chem_J > 0.0);
+            /* the charge and kinetic-energy closures */
+            CHECK_(fabs(s.charge_residual_Ah) < 1e-9, "%s: charge %g Ah", *n,
+                   s.charge_residual_Ah);
+            CHECK_(fabs(s.mech_residual_J) < 1e-9 * s.e_wheel_pos_J + 1e-6,
+                   "%s: kinetic %g J", *n, s.mech_residual_J);
             /* every loss is non-negative, step by step */
             for (size_t i = 0; i < s.steps; i++) {
                 CHECK(st[i].loss_driveline_W >= 0.0 && st[i].loss_motor_W >= 0.0 &&
@@ -113,10 +122,9 @@ static void thesis_ece_observations(void)
     CHECK_NEAR(s.ratio_mean, 3.4, 0.1);
     CHECK(s.omega_motor_peak_radps * 30.0 / 3.14159265358979 < 5000.0);
     CHECK(s.eff_motor_mean > 0.80);
-    /* every working point with real load; below 500 W the no-load losses
-     * of any physical loss model dominate (docs/model.md) */
+    /* every working point of the cycle */
     for (size_t i = 0; i < c.n; i++)
-        if (fabs(st[i].p_motor_mech_W) > 500.0)
+        if (fabs(st[i].p_motor_mech_W) > 0.0)
             CHECK_(st[i].eff_motor > 0.65, "t=%zu eta_m %g", i, st[i].eff_motor);
     /* and the map spans the 0.3 to 0.9 range of table 3.2 */
     lev_vehicle v;
@@ -145,9 +153,9 @@ typedef struct {
 static void golden_summaries(void)
 {
     static const golden G[] = {
-        {"ECE15", 1014.58333333, 90.8622915562, 0.00949698178675, 1.32957745014, 0.0},
-        {"WMTC_PART1_REDUCED", 3915.85143293, 95.2008745093, 0.0390879293473,
-         5.47231010862, 6.0},
+        {"ECE15", 1014.58333333, 90.2088289236, 0.00943061525462, 1.32028613565, 0.0},
+        {"WMTC_PART1_REDUCED", 3915.85143293, 94.7260200068, 0.038902039127,
+         5.44628547779, 6.0},
     };
     for (size_t k = 0; k < sizeof G / sizeof *G; k++) {
         lev_cycle c = {0};

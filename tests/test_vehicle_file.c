@@ -262,7 +262,8 @@ static void test_round_trip_odd(void)
     v->wheel_inertia_kgm2 = 4.9406564584124654e-324; /* smallest denormal */
     v->grade_rad = -0.0;
     v->max_speed_mps = 0.0;
-    v->aux_power_W = 123456789.123456789;
+    v->aux_power_W = 1234.56789123456789;
+    v->motor_peak_power_W = 60000.0; /* the odd curve below stays within it */
     v->gearbox_eff.n = LEV_TABLE1_MAX;
     v->motor_peak_torque.n = LEV_TABLE1_MAX;
     v->battery_ocv.n = v->battery_r.n = LEV_TABLE1_MAX;
@@ -393,7 +394,7 @@ static void test_derived(void)
 
     /* a curve given with the ratings: kept as given */
     st = parse("[motor]\npeak_torque_Nm = 40\ntorque_speed_radps = [0, 300, "
-               "900]\ntorque_peak_Nm = [40, 40, 13.3]\n",
+               "950]\ntorque_peak_Nm = [40, 40, 12.6]\n",
                v, &d, &err);
     CHECK_(st == LEV_OK, "%s", err.message);
     CHECK_INT(v->motor_peak_torque.n, 3);

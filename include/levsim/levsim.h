@@ -325,13 +325,14 @@ void lev_state_init(const lev_model *m, lev_state *s, double soc0);
 
 /* Flags of a step (bit mask). */
 enum {
-    LEV_F_TORQUE_LIMIT = 1 << 0,  /* traction demand above the motor limit  */
+    LEV_F_TORQUE_LIMIT = 1 << 0,  /* the motor's torque limit binds         */
     LEV_F_FRICTION = 1 << 1,      /* friction brake on the driving axle     */
     LEV_F_DERATED = 1 << 2,       /* motor held to rated power              */
     LEV_F_BATT_LIMIT = 1 << 3,    /* demand above OCV^2/4R, power limited   */
     LEV_F_SPEED_LIMIT = 1 << 4,   /* governed top speed reached             */
     LEV_F_TRACE_MISS = 1 << 5,    /* achieved speed below the demanded one  */
-    LEV_F_REGEN_BLOCKED = 1 << 6, /* SOC at soc_max: braking by friction    */
+    LEV_F_REGEN_BLOCKED = 1 << 6, /* SOC at or near soc_max: regeneration
+                                     reduced or stopped, friction brakes  */
     LEV_F_MAP_OUTSIDE = 1 << 7,   /* a map was read outside its axes        */
     LEV_F_STALL = 1 << 8,         /* cannot hold even zero speed uphill     */
     LEV_F_DEPLETED = 1 << 9       /* SOC reached soc_min                    */
@@ -384,7 +385,8 @@ typedef struct lev_step {
  * highest speed the available wheel force reaches over dt_s and computes
  * every quantity at that speed.  Allocates nothing.  Returns LEV_OK, or
  * LEV_E_DEPLETED once the SOC is at its floor (the step is still filled),
- * or LEV_E_INVALID for a non-finite input. */
+ * or LEV_E_INVALID for a non-finite or negative speed, a slope beyond
+ * +-0.8 rad (80 %) or a step that is not positive. */
 int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out);
 
@@ -418,6 +420,13 @@ typedef struct lev_summary {
         loss_friction_J;
     double audit_residual_J;      /* chem - (wheel + losses + aux)         */
     double audit_residual_pct;    /* of the sum of absolute flows          */
+    /* independent closures: the inertia work against the change of kinetic
+     * energy (with C_at), and the charge against the SOC */
+    double ke_change_J;           /* 1/2 M_at (v_end^2 - v_start^2)        */
+    double inertia_bias_J;        /* 1/2 M_at sum dv^2: the end-speed-point
+                                     overstatement, 0 with speed_point mid */
+    double mech_residual_J;       /* inertia work - ke change - bias       */
+    double charge_residual_Ah;    /* charge - (soc0 - soc_final) C         */
     /* charge and SOC */
     double charge_Ah;             /* net, > 0 discharge                    */
     double soc0, soc_final, delta_soc;
