@@ -2,6 +2,7 @@
  * usual kinematic parameters) and their micro-trips. */
 #include "cli.h"
 #include "levsim/cycle_stats.h"
+#include "levsim/cycle_synth.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -11,11 +12,15 @@
 static const char CYCLE_HELP[] =
     "usage: levsim cycle stats [options] CYCLE...\n"
     "       levsim cycle microtrips [options] CYCLE\n"
+    "       levsim cycle synth [options] --out FILE TRIP...\n"
     "\n"
     "stats: the statistics of each cycle (built-in name or CSV file), one\n"
     "column per cycle, and with several cycles their median (as the first\n"
     "column of the thesis's table 5.1). The first rows are table 5.1's.\n"
     "microtrips: the stop-to-stop pieces of a cycle (sample ranges).\n"
+    "synth: a representative cycle built from the micro-trips of the trips\n"
+    "(cycles or CSV files) so that its statistics match their median (thesis\n"
+    "section 5.1); prints the comparison, statistic by statistic.\n"
     "docs/cycles.md defines every statistic.\n"
     "\n"
     "options:\n"
@@ -26,6 +31,13 @@ static const char CYCLE_HELP[] =
     "  --json FILE          (stats) the statistics as JSON\n"
     "  --safd FILE          (stats, one cycle) the speed-acceleration frequency\n"
     "                       distribution as CSV: 5 km/h x 0.25 m/s2 cells\n"
+    "  --out FILE           (synth) the cycle, as a time_s,speed_kmh CSV\n"
+    "  --duration-s T       (synth) target duration; default the trips' median\n"
+    "  --distance-km D      (synth) target distance instead\n"
+    "  --seed N             (synth) random seed; default 1 (same seed, same cycle)\n"
+    "  --shape thesis|none  (synth) thesis: lower speeds first, the most dynamic\n"
+    "                       micro-trips in the middle, higher speeds at the end\n"
+    "                       (default); none: in the order drawn\n"
     "  --help               this text\n";
 
 typedef struct {
@@ -230,6 +242,68 @@ static int microtrips(const char *name, const lev_stats_options *so, double dt)
     return e ? EXIT_INPUT : EXIT_OK_;
 }
 
+static int synth(char **names, int nnames, const lev_synth_options *o,
+                 double dt, const char *out)
+{
+    lev_cycle *trips = calloc((size_t)nnames, sizeof *trips);
+    int rc = trips ? EXIT_OK_ : EXIT_INPUT;
+    lev_error err;
+    lev_error_clear(&err);
+    for (int k = 0; k < nnames && rc == EXIT_OK_; k++) {
+        if (cli_load_cycle(names[k], dt, &trips[k], &err)) {
+            fprintf(stderr, "levsim cycle synth: %s\n", err.message);
+            rc = EXIT_INPUT;
+        }
+    }
+    lev_cycle c = {0};
+    static lev_synth_report rep;
+    if (rc == EXIT_OK_ &&
+        lev_cycle_synthesize(trips, (size_t)nnames, o, &c, &rep, &err)) {
+        fprintf(stderr, "levsim cycle synth: %s\n", err.message);
+        rc = EXIT_INPUT;
+    }
+    if (rc == EXIT_OK_) {
+        printf("synthesised cycle: %zu micro-trips of %zu from %zu trips, "
+               "seed %llu, shape %s\n\n",
+               rep.microtrips_used, rep.microtrips_pool, rep.trips, o->seed,
+               o->shape == LEV_SHAPE_THESIS ? "thesis" : "none");
+        printf("%-20s %-6s %12s %12s %9s\n", "", "unit", "target", "cycle", "diff %");
+        for (int q = 0; q < LEV_SYN_COUNT; q++) {
+            double k = lev_synth_display_scale(q), t = rep.target[q] * k,
+                   r = rep.result[q] * k;
+            printf("%-20s %-6s %12.4g %12.4g %9.1f\n", lev_synth_stat_name(q),
+                   lev_synth_stat_unit(q), t, r, t != 0.0 ? 100.0 * (r - t) / fabs(t) : 0.0);
+        }
+        printf("\nSAFD difference (sum of |share - target share| over 5 km/h x "
+               "0.25 m/s2 cells): %.3f (0: identical, 2: disjoint)\n",
+               rep.safd_difference);
+        printf("idle below %.2f km/h, accelerating above %.3f m/s2\n",
+               o->stats.stop_speed_mps * 3.6, o->stats.accel_threshold_mps2);
+        printf("\npieces (trip: samples):");
+        for (size_t j = 0; j < rep.microtrips_used && j < 256; j++)
+            printf("%s%s: %zu-%zu", j % 4 ? ", " : "\n  ",
+                   trips[rep.source_trip[j]].name, rep.source_start[j], rep.source_end[j]);
+        putchar('\n');
+        cli_out f;
+        if (out && !cli_out_open(&f, out)) {
+            fprintf(f.f, "# levsim cycle synth: %zu micro-trips of %d trips, seed %llu\n",
+                    rep.microtrips_used, nnames, o->seed);
+            fputs("time_s,speed_kmh\n", f.f);
+            for (size_t i = 0; i < c.n; i++)
+                fprintf(f.f, "%.10g,%.10g\n", (double)i * c.dt_s, c.speed_mps[i] * 3.6);
+            if (cli_out_close(&f))
+                rc = EXIT_OUTPUT;
+        } else if (out) {
+            rc = EXIT_OUTPUT;
+        }
+    }
+    lev_cycle_free(&c);
+    for (int k = 0; k < nnames && trips; k++)
+        lev_cycle_free(&trips[k]);
+    free(trips);
+    return rc;
+}
+
 int cmd_cycle(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
@@ -237,15 +311,17 @@ int cmd_cycle(int argc, char **argv)
         return argc < 2 ? EXIT_USAGE : EXIT_OK_;
     }
     const char *sub = argv[1];
-    if (strcmp(sub, "stats") && strcmp(sub, "microtrips")) {
-        fprintf(stderr, "levsim cycle: unknown subcommand '%s' (stats, microtrips)\n", sub);
+    if (strcmp(sub, "stats") && strcmp(sub, "microtrips") && strcmp(sub, "synth")) {
+        fprintf(stderr, "levsim cycle: unknown subcommand '%s' (stats, "
+                        "microtrips, synth)\n", sub);
         return EXIT_USAGE;
     }
     /* options anywhere; everything else names a cycle */
     lev_stats_options so;
     lev_stats_options_default(&so);
-    double stop_kmh = so.stop_speed_mps * 3.6, dt = 1.0;
-    const char *json = NULL, *safd = NULL;
+    double stop_kmh = so.stop_speed_mps * 3.6, dt = 1.0, duration = 0.0,
+           distance_km = 0.0, seed = 1.0;
+    const char *json = NULL, *safd = NULL, *out = NULL, *shape = "thesis";
     char **names = calloc((size_t)argc, sizeof *names);
     int nnames = 0;
     if (!names)
@@ -274,6 +350,21 @@ int cmd_cycle(int argc, char **argv)
             json = val;
         } else if (!strcmp(a, "--safd")) {
             safd = val;
+        } else if (!strcmp(a, "--out")) {
+            out = val;
+        } else if (!strcmp(a, "--shape")) {
+            shape = val;
+        } else if (!strcmp(a, "--duration-s")) {
+            bad = cli_parse_double("cycle", a, val, &duration);
+        } else if (!strcmp(a, "--distance-km")) {
+            bad = cli_parse_double("cycle", a, val, &distance_km);
+        } else if (!strcmp(a, "--seed")) {
+            bad = cli_parse_double("cycle", a, val, &seed);
+            if (!bad && !(seed >= 0 && seed <= 1e15 && seed == floor(seed))) {
+                fprintf(stderr, "levsim cycle: --seed: a whole number from 0 "
+                                "to 1e15\n");
+                bad = 1;
+            }
         } else {
             fprintf(stderr, "levsim cycle: unknown option '%s'\n", a);
             bad = 1;
@@ -292,6 +383,23 @@ int cmd_cycle(int argc, char **argv)
         rc = EXIT_USAGE;
     } else if (!strcmp(sub, "stats")) {
         rc = stats(names, nnames, &so, dt, json, safd);
+    } else if (!strcmp(sub, "synth")) {
+        lev_synth_options o;
+        lev_synth_options_default(&o);
+        o.stats = so;
+        o.duration_s = duration;
+        o.distance_m = distance_km * 1000.0;
+        o.seed = (unsigned long long)seed;
+        if (!strcmp(shape, "thesis")) {
+            o.shape = LEV_SHAPE_THESIS;
+            rc = synth(names, nnames, &o, dt, out);
+        } else if (!strcmp(shape, "none")) {
+            o.shape = LEV_SHAPE_NONE;
+            rc = synth(names, nnames, &o, dt, out);
+        } else {
+            fprintf(stderr, "levsim cycle synth: --shape: thesis or none, not '%s'\n", shape);
+            rc = EXIT_USAGE;
+        }
     } else if (nnames != 1) {
         fprintf(stderr, "levsim cycle microtrips: takes one cycle\n");
         rc = EXIT_USAGE;
