@@ -258,10 +258,13 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
             flags |= LEV_F_REGEN_BLOCKED;
         } else {
             t_m = t_req < -t_avail ? -t_avail : t_req;
-            if (s->started && w_m > 0.0) {
-                /* the battery may take at most the charge that brings it to
-                 * soc_max this step: the motor brakes less, friction more */
-                double i_min = -(p->soc_max - s->soc) / (cx->dt * m->inv_capacity_As);
+            /* the battery may take at most the charge that brings it to
+             * soc_max this step: the motor brakes less, friction more.  The
+             * charging current is at most |P_mech| / OCV (every efficiency
+             * <= 1), so far from full there is nothing to check. */
+            double room_A = (p->soc_max - s->soc) / (cx->dt * m->inv_capacity_As);
+            if (s->started && w_m > 0.0 && room_A * cx->ocv < -t_m * w_m) {
+                double i_min = -room_A;
                 double p_min = cx->ocv * i_min - cx->res * i_min * i_min;
                 double p_elec_min = (p_min - m->p_aux_dc_W) / p->inverter_eff;
                 double t_cap = 0.0;
