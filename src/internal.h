@@ -44,6 +44,11 @@ void lev_build_motor_curve(lev_vehicle *v);
 void lev_build_battery_tables(lev_vehicle *v, int units, double unit_ocv_V,
                               double unit_r_ohm);
 
+/* Rebuilds the battery tables for a Li-ion (NMC) pack of `cells` in
+ * series with resistance r_pack_ohm at full charge (docs/presets.md). */
+void lev_build_li_ion_tables(lev_vehicle *v, int cells, double capacity_Ah,
+                             double r_pack_ohm);
+
 /* Rebuilds v->motor_eff from the default loss model scaled to the motor's
  * ratings (see docs/model.md). */
 void lev_build_motor_eff_map(lev_vehicle *v);

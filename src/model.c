@@ -206,9 +206,15 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
     double r_d = p->rolling_radius_m;
 
     /* 1. road load */
-    double f_roll = vr > 0.0 ? cx->f_roll_N : 0.0;
+    double f_roll, f_aero;
+    if (p->road_load_abc) { /* coast-down: A + B v as rolling, C v^2 as aero */
+        f_roll = vr > 0.0 ? p->road_A_N + p->road_B_Nspm * vr : 0.0;
+        f_aero = p->road_C_Ns2pm2 * vr * vr;
+    } else {
+        f_roll = vr > 0.0 ? cx->f_roll_N : 0.0;
+        f_aero = m->aero_coef * vr * vr;
+    }
     double f_grade = cx->f_grade_N;
-    double f_aero = m->aero_coef * vr * vr;
     double mass_at = m->mass_at_kg;
     if (m->has_inertia) /* wheels now; the motor's share once tau_g is known */
         mass_at = p->mass_kg + p->wheel_inertia_kgm2 * m->inv_r_d * m->inv_r_d;

@@ -156,6 +156,28 @@ void lev_build_battery_tables(lev_vehicle *v, int units, double unit_ocv_V,
     }
 }
 
+/* NMC Li-ion cell: OCV vs SOC (a typical curve: 3.30 V empty, a plateau
+ * near 3.6-3.8 V, 4.15 V full) and a resistance that rises below 20 % SOC.
+ * `cells` in series; r_pack_ohm at SOC 1. */
+static const double NMC_OCV_V[11] = {3.30, 3.50, 3.58, 3.63, 3.68, 3.73,
+                                     3.80, 3.88, 3.96, 4.05, 4.15};
+static const double NMC_R_REL[11] = {1.60, 1.25, 1.10, 1.04, 1.01, 1.00,
+                                     1.00, 1.00, 1.00, 1.00, 1.00};
+
+void lev_build_li_ion_tables(lev_vehicle *v, int cells, double capacity_Ah,
+                             double r_pack_ohm)
+{
+    (void)capacity_Ah;
+    v->battery_ocv.n = 11;
+    v->battery_r.n = 11;
+    for (int i = 0; i < 11; i++) {
+        v->battery_ocv.x[i] = SOC_NODES[i];
+        v->battery_r.x[i] = SOC_NODES[i];
+        v->battery_ocv.y[i] = cells * NMC_OCV_V[i];
+        v->battery_r.y[i] = r_pack_ohm * NMC_R_REL[i];
+    }
+}
+
 void lev_vehicle_default(lev_vehicle *v)
 {
     memset(v, 0, sizeof *v);
@@ -212,9 +234,89 @@ void lev_vehicle_default(lev_vehicle *v)
 }
 
 static const char *const PRESETS[] = {"quadricycle", "quadricycle-initial",
-                                      NULL};
+                                      "twizy", "changchun", NULL};
 
 const char *const *lev_vehicle_preset_names(void) { return PRESETS; }
+
+/* Renault Twizy 80 (L7e), for the RSK logs.  Published (data/logs README,
+ * manufacturer data): kerb mass 474 kg with a 6.1 kWh Li-ion pack, 13 kW
+ * peak and 57 N m motor, 80 km/h, 2338 x 1237 x 1454 mm, tyres 125/80R13
+ * front and 145/80R13 rear (rear drive), a fixed reduction of 9.23.
+ * Assumed (docs/presets.md): driver 75 kg, C_x 0.64 on 2.0 m2, K_r 0.010,
+ * rated power 8 kW, 7500 rpm, 55 % of the weight on the driven rear axle,
+ * pack 16 series NMC cells of 106 Ah (57.6 V nominal), 60 mOhm, aux 150 W,
+ * inverter 0.95, reduction efficiency 0.96. */
+static void preset_twizy(lev_vehicle *v)
+{
+    lev_vehicle_default(v);
+    snprintf(v->name, sizeof v->name, "twizy");
+    v->mass_kg = 474.0 + 75.0;
+    v->driving_axle_share = 0.55;
+    v->rolling_coef = 0.010;
+    v->rolling_radius_m = (145.0 * 0.80 + 25.4 * 13.0 / 2.0) * 0.97 / 1000.0;
+    v->frontal_area_m2 = 2.0;
+    v->drag_coef = 0.64;
+    v->max_speed_mps = 80.0 / 3.6;
+    v->final_drive_ratio = 9.23;
+    v->final_drive_eff = 0.96;
+    v->gearbox = LEV_GEARBOX_FIXED;
+    v->ratio_min = v->ratio_max = 1.0;
+    v->ratio_count = 1;
+    v->gearbox_eff.n = 1;
+    v->gearbox_eff.x[0] = 1.0;
+    v->gearbox_eff.y[0] = 1.0;
+    v->motor_peak_power_W = 13000.0;
+    v->motor_rated_power_W = 8000.0;
+    v->motor_peak_torque_Nm = 57.0;
+    v->motor_max_speed_radps = 7500.0 * RPM_TO_RADPS;
+    lev_build_motor_curve(v);
+    lev_build_motor_eff_map(v);
+    v->aux_power_W = 150.0;
+    v->capacity_Ah = 106.0;
+    lev_build_li_ion_tables(v, 16, 106.0, 0.060);
+}
+
+/* Changchun BEV (logs of Yuan et al. 2024).  Published: chassis-dyno road
+ * load A 179.4 N, B 0.28 N/(km/h), C 0.0235 N/(km/h)^2 at a test mass of
+ * 1919 kg; a 375-400 V pack.  Assumed (docs/presets.md): a front-drive
+ * mid-size BEV with a 150 kW / 310 N m motor to 12000 rpm, a 9.0 reduction
+ * at 0.97, 0.3295 m tyres (225/55R17), 96 series NMC cells of 150 Ah,
+ * 0.10 Ohm, aux 400 W, inverter 0.96, governed 160 km/h. */
+static void preset_changchun(lev_vehicle *v)
+{
+    lev_vehicle_default(v);
+    snprintf(v->name, sizeof v->name, "changchun");
+    v->mass_kg = 1919.0;
+    v->apparent_mass_coef = 1.03;
+    v->driving_axle_share = 0.58;
+    v->road_load_abc = 1;
+    v->road_A_N = 179.4;
+    v->road_B_Nspm = 0.28 * 3.6;           /* N/(km/h) -> N s/m        */
+    v->road_C_Ns2pm2 = 0.0235 * 3.6 * 3.6; /* N/(km/h)^2 -> N s2/m2    */
+    v->rolling_coef = 179.4 / (1919.0 * 9.81); /* for reference only */
+    v->frontal_area_m2 = 2.3;
+    v->drag_coef = 2.0 * v->road_C_Ns2pm2 / (1.25 * 2.3);
+    v->rolling_radius_m = (225.0 * 0.55 + 25.4 * 17.0 / 2.0) * 0.97 / 1000.0;
+    v->max_speed_mps = 160.0 / 3.6;
+    v->final_drive_ratio = 9.0;
+    v->final_drive_eff = 0.97;
+    v->gearbox = LEV_GEARBOX_FIXED;
+    v->ratio_min = v->ratio_max = 1.0;
+    v->ratio_count = 1;
+    v->gearbox_eff.n = 1;
+    v->gearbox_eff.x[0] = 1.0;
+    v->gearbox_eff.y[0] = 1.0;
+    v->motor_peak_power_W = 150000.0;
+    v->motor_rated_power_W = 70000.0;
+    v->motor_peak_torque_Nm = 310.0;
+    v->motor_max_speed_radps = 12000.0 * RPM_TO_RADPS;
+    lev_build_motor_curve(v);
+    lev_build_motor_eff_map(v);
+    v->inverter_eff = 0.96;
+    v->aux_power_W = 400.0;
+    v->capacity_Ah = 150.0;
+    lev_build_li_ion_tables(v, 96, 150.0, 0.10);
+}
 
 int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err)
 {
@@ -229,9 +331,18 @@ int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err)
         v->aux_power_W = 130.0;  /* headlights, section 3.2   */
         return LEV_OK;
     }
+    if (strcmp(name, "twizy") == 0) {
+        preset_twizy(v);
+        return LEV_OK;
+    }
+    if (strcmp(name, "changchun") == 0) {
+        preset_changchun(v);
+        return LEV_OK;
+    }
     return lev_fail(err, LEV_E_UNKNOWN, "", 0, "vehicle",
                     "unknown vehicle preset '%s' (presets: quadricycle, "
-                    "quadricycle-initial; or give a vehicle file path)",
+                    "quadricycle-initial, twizy, changchun; or give a vehicle "
+                    "file path)",
                     name);
 }
 
@@ -306,6 +417,11 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
             "%g m is not a wheel radius (give metres)", v->rolling_radius_m);
     nonneg(&c, "vehicle.frontal_area_m2", v->frontal_area_m2);
     nonneg(&c, "vehicle.drag_coef", v->drag_coef);
+    if (v->road_load_abc) {
+        nonneg(&c, "vehicle.road_A_N", v->road_A_N);
+        nonneg(&c, "vehicle.road_B_Nspm", v->road_B_Nspm);
+        nonneg(&c, "vehicle.road_C_Ns2pm2", v->road_C_Ns2pm2);
+    }
     if (!isfinite(v->max_speed_mps) || v->max_speed_mps < 0.0)
         bad(&c, "vehicle.max_speed_kmh", "must be >= 0 (0: no governor), "
             "is %g m/s", v->max_speed_mps);
@@ -427,4 +543,45 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
                  copy.message + (copy.field[0] ? strlen(copy.field) + 2 : 0));
     }
     return c.status;
+}
+
+/* ---- road load in coast-down form ------------------------------------- */
+
+void lev_road_load_to_abc(const lev_vehicle *v, double *A_N, double *B_Nspm,
+                          double *C_Ns2pm2)
+{
+    *A_N = v->mass_kg * v->gravity_mps2 * v->rolling_coef;
+    *B_Nspm = 0.0;
+    *C_Ns2pm2 = 0.5 * v->air_density_kgpm3 * v->frontal_area_m2 * v->drag_coef;
+}
+
+int lev_road_load_from_abc(const lev_vehicle *v, double A_N, double B_Nspm,
+                           double C_Ns2pm2, double v_max_mps, double *kr,
+                           double *cx, lev_error *err)
+{
+    if (!(isfinite(A_N) && isfinite(B_Nspm) && isfinite(C_Ns2pm2) &&
+          v_max_mps > 0.0 && isfinite(v_max_mps)))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "road load",
+                        "A, B, C must be finite and the speed range above 0");
+    if (!(v->frontal_area_m2 > 0.0 && v->mass_kg > 0.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "vehicle.frontal_area_m2",
+                        "the conversion needs a mass and a frontal area");
+    /* least squares of a + c u^2 against A + B u + C u^2 on u in [0, V]:
+     * the normal equations of the moments  int u^k du = V^(k+1)/(k+1) */
+    double V = v_max_mps;
+    double m0 = V, m1 = V * V / 2, m2 = V * V * V / 3, m3 = m2 * V * 3 / 4,
+           m4 = m3 * V * 4 / 5;
+    /* target f(u) = A + B u + C u^2;  basis 1, u^2 */
+    double r0 = A_N * m0 + B_Nspm * m1 + C_Ns2pm2 * m2;
+    double r2 = A_N * m2 + B_Nspm * m3 + C_Ns2pm2 * m4;
+    double det = m0 * m4 - m2 * m2;
+    double a = (r0 * m4 - r2 * m2) / det, c = (m0 * r2 - m2 * r0) / det;
+    *kr = a / (v->mass_kg * v->gravity_mps2);
+    *cx = c / (0.5 * v->air_density_kgpm3 * v->frontal_area_m2);
+    if (*kr < 0.0 || *cx < 0.0)
+        return lev_fail(err, LEV_E_RANGE, "", 0, "road load",
+                        "A = %g N, B = %g N s/m, C = %g N s2/m2 fit K_r = %g "
+                        "and C_x = %g: a negative coefficient is not physical",
+                        A_N, B_Nspm, C_Ns2pm2, *kr, *cx);
+    return LEV_OK;
 }

@@ -52,7 +52,8 @@ enum key_id {
     K_NAME, K_MASS, K_MASS_BODY, K_MASS_PT, K_MASS_DRIVER, K_CAT,
     K_WHEEL_INERTIA, K_AXLE_SHARE, K_ROLL, K_RD, K_TYRE, K_TYRE_FACTOR,
     K_AREA, K_WIDTH, K_HEIGHT, K_CLEARANCE, K_TYRE_WIDTH, K_CX, K_VMAX_KMH,
-    K_VMAX_MPS, K_LENGTH,
+    K_VMAX_MPS, K_LENGTH, K_ROAD_LOAD, K_ROAD_A, K_ROAD_B, K_ROAD_C,
+    K_ROAD_B_KMH, K_ROAD_C_KMH2,
     /* [environment] */
     K_RHO, K_G, K_GRADE_PCT, K_GRADE_DEG, K_GRADE_RAD,
     /* [driveline] */
@@ -81,12 +82,14 @@ enum action {
     A_INT,     /* int at off                                      */
     A_LOCAL,   /* an input only: kept in ctx->num, used at finish */
     A_NAME, A_GEARBOX, A_DERATE, A_TYRE, A_SPEED_POINT,
+    A_ABC,     /* a coast-down coefficient: A_FIELD, and switches to A+Bv+Cv^2 */
+    A_ROAD_LOAD,
     A_T1X, A_T1Y,           /* axis / values of 1-D table `tab`   */
     A_T2X, A_T2Y, A_T2Z,    /* axes / values of 2-D table `tab`   */
     A_T2FILE                /* 2-D table `tab` from a CSV file    */
 };
 
-enum conversion { C_NONE, C_KMH, C_RPM, C_PCT, C_DEG };
+enum conversion { C_NONE, C_KMH, C_RPM, C_PCT, C_DEG, C_PER_KMH, C_PER_KMH2 };
 
 enum table1 { T1_GEAR_EFF, T1_MOTOR_PEAK, T1_OCV, T1_R, T1_COUNT };
 enum table2 { T2_CVT, T2_MOTOR_EFF, T2_COUNT };
@@ -149,6 +152,14 @@ static const key_spec KEYS[K_COUNT] = {
     [K_TYRE_WIDTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "tyre_width_mm", 0, GT0},
     [K_CX] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "drag_coef", OFF(drag_coef),
               0.0, 3.0, R_LO | R_HI},
+    [K_ROAD_LOAD] = {S_VEHICLE, T_STR, A_ROAD_LOAD, C_NONE, 0, "road_load", 0, ANY},
+    [K_ROAD_A] = {S_VEHICLE, T_NUM, A_ABC, C_NONE, 0, "road_A_N", OFF(road_A_N), GE0},
+    [K_ROAD_B] = {S_VEHICLE, T_NUM, A_ABC, C_NONE, 0, "road_B_Nspm", OFF(road_B_Nspm), GE0},
+    [K_ROAD_C] = {S_VEHICLE, T_NUM, A_ABC, C_NONE, 0, "road_C_Ns2pm2", OFF(road_C_Ns2pm2), GE0},
+    [K_ROAD_B_KMH] = {S_VEHICLE, T_NUM, A_ABC, C_PER_KMH, 0, "road_B_N_per_kmh",
+                      OFF(road_B_Nspm), GE0},
+    [K_ROAD_C_KMH2] = {S_VEHICLE, T_NUM, A_ABC, C_PER_KMH2, 0, "road_C_N_per_kmh2",
+                       OFF(road_C_Ns2pm2), GE0},
     [K_VMAX_KMH] = {S_VEHICLE, T_NUM, A_FIELD, C_KMH, 0, "max_speed_kmh",
                     OFF(max_speed_mps), GE0},
     [K_VMAX_MPS] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "max_speed_mps",
@@ -1141,6 +1152,8 @@ static double convert(int conv, double x)
     case C_RPM: return x * RPM_TO_RADPS;
     case C_PCT: return atan(x / 100.0);
     case C_DEG: return x * DEG_TO_RAD;
+    case C_PER_KMH: return x * KMH_PER_MPS;               /* N/(km/h) -> N s/m */
+    case C_PER_KMH2: return x * KMH_PER_MPS * KMH_PER_MPS; /* N/(km/h)^2       */
     default: return x;
     }
 }
@@ -1189,6 +1202,20 @@ static int apply(ctx *c, int key, int line)
     switch (k->act) {
     case A_FIELD:
         *(double *)(void *)((char *)w + k->off) = convert(k->conv, v->num);
+        break;
+    case A_ABC:
+        *(double *)(void *)((char *)w + k->off) = convert(k->conv, v->num);
+        w->road_load_abc = 1;
+        break;
+    case A_ROAD_LOAD:
+        if (strcmp(v->str, "physical") == 0)
+            w->road_load_abc = 0;
+        else if (strcmp(v->str, "abc") == 0)
+            w->road_load_abc = 1;
+        else
+            return failk(c, LEV_E_INVALID, line, key,
+                         "must be \"physical\" (K_r, C_x) or \"abc\" "
+                         "(A + B v + C v^2), got \"%s\"", v->str);
         break;
     case A_INT:
         *(int *)(void *)((char *)w + k->off) = (int)v->num;
@@ -2113,6 +2140,13 @@ size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size)
     put_key_num(&w, "rolling_radius_m", v->rolling_radius_m, "r_d");
     put_key_num(&w, "frontal_area_m2", v->frontal_area_m2, "A_f");
     put_key_num(&w, "drag_coef", v->drag_coef, "C_x");
+    put_key_num(&w, "road_A_N", v->road_A_N, "coast-down A");
+    put_key_num(&w, "road_B_Nspm", v->road_B_Nspm, "coast-down B");
+    put_key_num(&w, "road_C_Ns2pm2", v->road_C_Ns2pm2, "coast-down C");
+    /* after A, B, C: each of them alone switches to "abc" */
+    wput(&w, "road_load = ");
+    put_string(&w, v->road_load_abc ? "abc" : "physical");
+    wput(&w, "  # physical: K_r and C_x; abc: A + B v + C v^2 above\n");
     snprintf(c1, sizeof c1, "%.6g km/h; 0: no governor",
              v->max_speed_mps * KMH_PER_MPS);
     put_key_num(&w, "max_speed_mps", v->max_speed_mps, c1);

@@ -518,6 +518,80 @@ static void closures(void)
     CHECK_NEAR(s.charge_residual_Ah, 0.0, 1e-12);
 }
 
+static void coast_down_road_load(void)
+{
+    /* F = A + B v + C v^2 replaces rolling and aerodynamic drag */
+    lev_vehicle_default(&veh);
+    CHECK_INT(lev_vehicle_set(&veh, "vehicle.road_A_N=150", NULL), LEV_OK);
+    CHECK_INT(lev_vehicle_set(&veh, "vehicle.road_B_N_per_kmh=0.5", NULL), LEV_OK);
+    CHECK_INT(lev_vehicle_set(&veh, "vehicle.road_C_N_per_kmh2=0.02", NULL), LEV_OK);
+    CHECK_INT(veh.road_load_abc, 1);
+    CHECK_NEAR(veh.road_B_Nspm, 0.5 * 3.6, 1e-12);
+    CHECK_NEAR(veh.road_C_Ns2pm2, 0.02 * 12.96, 1e-12);
+    size_t n = 5;
+    for (size_t i = 0; i < n; i++)
+        speed[i] = 10.0; /* 36 km/h */
+    lev_summary s;
+    CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+    CHECK_NEAR(steps[2].f_roll_N + steps[2].f_aero_N, 150.0 + 0.5 * 36.0 + 0.02 * 36.0 * 36.0, 1e-9);
+    CHECK(fabs(s.audit_residual_pct) < 1e-6);
+    /* back to the physical form */
+    CHECK_INT(lev_vehicle_set(&veh, "vehicle.road_load=physical", NULL), LEV_OK);
+    CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+    CHECK_NEAR(steps[2].f_roll_N, 898.0 * 9.81 * 0.006, 1e-9);
+    lev_error err;
+    CHECK_INT(lev_vehicle_set(&veh, "vehicle.road_load=cubic", &err), LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "physical");
+
+    /* conversions: K_r, C_x -> A, 0, C -> the same K_r, C_x */
+    lev_vehicle_default(&veh);
+    double A, B, C, kr, cx;
+    lev_road_load_to_abc(&veh, &A, &B, &C);
+    CHECK_NEAR(A, 898.0 * 9.81 * 0.006, 1e-9);
+    CHECK_NEAR(B, 0.0, 0.0);
+    CHECK_NEAR(C, 0.5 * 1.25 * 2.14 * 0.65, 1e-12);
+    CHECK_INT(lev_road_load_from_abc(&veh, A, B, C, 50.0 / 3.6, &kr, &cx, NULL), LEV_OK);
+    CHECK_NEAR(kr, 0.006, 1e-12);
+    CHECK_NEAR(cx, 0.65, 1e-12);
+    /* a B term is shared out: the fitted force matches A + B v + C v^2 in
+     * least squares, so it equals it at two speeds inside the range */
+    CHECK_INT(lev_road_load_from_abc(&veh, 50.0, 3.0, 0.3, 20.0, &kr, &cx, NULL), LEV_OK);
+    CHECK(kr > 50.0 / (898.0 * 9.81) && cx > 0.3 / (0.5 * 1.25 * 2.14));
+    double err_lo = 0, err_hi = 0;
+    for (int k = 0; k <= 200; k++) {
+        double u = 20.0 * k / 200.0;
+        double d = (kr * 898.0 * 9.81 + 0.5 * 1.25 * 2.14 * cx * u * u) -
+                   (50.0 + 3.0 * u + 0.3 * u * u);
+        err_lo = fmin(err_lo, d);
+        err_hi = fmax(err_hi, d);
+    }
+    CHECK(err_lo < 0.0 && err_hi > 0.0); /* it crosses: a least-squares fit */
+    /* the fit error stays well inside the B v term it spreads (60 N) */
+    CHECK_(err_hi - err_lo < 0.5 * 3.0 * 20.0, "spread %g N", err_hi - err_lo);
+    /* a falling drag (negative C) has no physical K_r, C_x */
+    CHECK_INT(lev_road_load_from_abc(&veh, 50.0, 0.0, -0.1, 20.0, &kr, &cx, &err), LEV_E_RANGE);
+    CHECK_CONTAINS(err.message, "not physical");
+}
+
+static void presets_run(void)
+{
+    const char *const *names = lev_vehicle_preset_names();
+    int count = 0;
+    for (const char *const *p = names; *p; p++, count++) {
+        lev_error err;
+        CHECK_INT(lev_vehicle_preset(*p, &veh, &err), LEV_OK);
+        CHECK_(lev_model_init(&model, &veh, &err) == LEV_OK, "%s: %s", *p, err.message);
+        size_t n = 120;
+        for (size_t i = 0; i < n; i++)
+            speed[i] = i < 60 ? 0.3 * (double)i : 18.0 - 0.3 * (double)(i - 60);
+        lev_summary s;
+        CHECK_INT(run(n, 0, 0.9, &s, NULL), LEV_OK);
+        CHECK(s.battery_Wh_per_km > 30.0 && s.battery_Wh_per_km < 400.0);
+        CHECK(fabs(s.audit_residual_pct) < 1e-6);
+    }
+    CHECK_INT(count, 4);
+}
+
 int main(void)
 {
     constant_speed_flat();
@@ -537,5 +611,7 @@ int main(void)
     physical_checks();
     trace_miss_at_the_first_step();
     closures();
+    coast_down_road_load();
+    presets_run();
     return CHECK_DONE();
 }

@@ -121,6 +121,11 @@ typedef struct lev_vehicle {
     double rolling_radius_m;        /* r_d                                   */
     double frontal_area_m2;         /* A_f                                   */
     double drag_coef;               /* C_x                                   */
+    /* road load as coast-down coefficients F = A + B v + C v^2 (what test
+     * labs publish); when road_load_abc is 1 they replace the rolling and
+     * aerodynamic terms (the grade and inertia terms stay) */
+    int road_load_abc;
+    double road_A_N, road_B_Nspm, road_C_Ns2pm2;
     double max_speed_mps;           /* governed top speed; <= 0: none        */
 
     /* environment */
@@ -164,6 +169,19 @@ typedef struct lev_vehicle {
     /* integration */
     int speed_point;                /* lev_speed_point                       */
 } lev_vehicle;
+
+/* Coast-down coefficients <-> rolling and drag coefficients.
+ * lev_road_load_to_abc: A = m g K_r, B = 0, C = 1/2 rho A_f C_x.
+ * lev_road_load_from_abc: the K_r and C_x (at the vehicle's mass, air
+ * density and frontal area) whose force is closest, in least squares over
+ * 0 .. v_max_mps, to A + B v + C v^2; the B term is spread over the two.
+ * Returns LEV_E_RANGE (and the values) when the fit needs a negative K_r
+ * or C_x, which no physical vehicle has; LEV_E_INVALID for bad inputs. */
+void lev_road_load_to_abc(const lev_vehicle *v, double *A_N, double *B_Nspm,
+                          double *C_Ns2pm2);
+int lev_road_load_from_abc(const lev_vehicle *v, double A_N, double B_Nspm,
+                           double C_Ns2pm2, double v_max_mps, double *kr,
+                           double *cx, lev_error *err);
 
 /* Fills *v with the default vehicle: the thesis quadricycle with the
  * calibrated values of its section 4.3 (K_r 0.006, aux 200 W). */
