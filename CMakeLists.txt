@@ -39,3 +39,20 @@ target_link_libraries(levsim-bench PRIVATE levsim)
 
 enable_testing()
 add_subdirectory(tests)
+
+# Figures (levsim plot, levsim report): PLplot's C API with its cairo
+# drivers, for the command only; the library does not link it.
+option(LEVSIM_PLOTS "Build the figures of levsim plot and report (needs PLplot)" ON)
+if(LEVSIM_PLOTS)
+  find_package(PkgConfig)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(PLPLOT IMPORTED_TARGET plplot)
+  endif()
+  if(NOT PLPLOT_FOUND)
+    message(FATAL_ERROR "levsim plot and levsim report need PLplot: install "
+            "libplplot-dev, plplot-driver-cairo and pkg-config (Debian), or "
+            "configure with -DLEVSIM_PLOTS=OFF for a levsim without figures")
+  endif()
+  target_link_libraries(levsim-cli PRIVATE PkgConfig::PLPLOT)
+  target_compile_definitions(levsim-cli PRIVATE LEVSIM_HAVE_PLPLOT=1)
+endif()

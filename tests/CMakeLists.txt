@@ -20,3 +20,17 @@ foreach(script ${LEVSIM_CLI_TESTS})
            COMMAND sh ${script} $<TARGET_FILE:levsim-cli> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR})
 endforeach()
+
+# GSL as an independent implementation for test_filter only (Savitzky-Golay
+# weights from gsl_multifit_linear, Hampel from gsl_filter_impulse); the
+# library itself keeps to libc and libm.  Without GSL those checks are
+# skipped and the test says so.
+find_package(GSL QUIET)
+if(TARGET test_filter)
+  if(GSL_FOUND)
+    target_link_libraries(test_filter PRIVATE GSL::gsl)
+    target_compile_definitions(test_filter PRIVATE LEVSIM_HAVE_GSL=1)
+  else()
+    message(STATUS "GSL not found: test_filter skips its comparisons with GSL")
+  endif()
+endif()

@@ -91,7 +91,8 @@ int lev_log_mapping_set(lev_log_mapping *m, const char *assignment,
 
 /* A mapping file: one assignment per line as lev_log_mapping_set; blank
  * lines and lines starting with '#' are skipped.  A quantity given twice is
- * an error naming both lines. */
+ * an error naming both lines.  The assignments are added to *m (start from
+ * lev_log_mapping_init). */
 int lev_log_mapping_parse(const char *text, const char *file,
                           lev_log_mapping *m, lev_error *err);
 int lev_log_mapping_load(const char *path, lev_log_mapping *m,
@@ -105,8 +106,6 @@ const char *lev_log_unit_name(int unit);
 /* A log                                                                */
 /* ------------------------------------------------------------------ */
 
-/* Per-row flags set by lev_log_clean (bit mask, one bit per kind below). */
-
 /* The rows of a log in SI units.  q[k] holds quantity k for every row, or
  * is NULL when the log does not carry it; q[LEV_LOG_TIME] is always there.
  * Segments: rows seg_start[s] .. seg_start[s+1]-1 form segment s (one
@@ -117,7 +116,8 @@ typedef struct lev_log {
     size_t n;                      /* rows                                 */
     double *q[LEV_LOG_QTY_COUNT];  /* n values each, or NULL               */
     int *line;                     /* file line of each row                */
-    unsigned *flags;               /* lev_clean_kind bits of each row      */
+    unsigned *flags;               /* 1 << lev_clean_kind bits of each row,
+                                      set by lev_log_clean                 */
     size_t nseg;
     size_t *seg_start;             /* nseg + 1 entries                     */
     /* where each quantity came from ("" when absent) */
@@ -187,9 +187,11 @@ typedef struct lev_clean_options {
     double gps_speed_max_mps; /* fix farther than this x dt + tol: glitch
                                  (default 250 km/h)                         */
     double gps_tol_m;         /* default 50 m                               */
-    double alt_tol_m;         /* altitude plausibility: |dz| <= tol +       */
-    double alt_grade_max;     /*   grade_max * distance + rate_max * time   */
-    double alt_rate_max_mps;  /*   (defaults 10 m, 0.3, 0.5 m/s)            */
+    double alt_jump_m;        /* altitude glitch: a step that jumps by more
+                                 than alt_jump_m, holds its value and
+                                 comes back (to less than half the jump)
+                                 within                                  */
+    double alt_window_s;      /*   alt_window_s (defaults 30 m, 120 s)   */
     int backward_rows_max;    /* more consecutive rows before the last time
                                  stamp than this: the log cannot be used
                                  (default 10)                              */
@@ -281,10 +283,20 @@ int lev_log_gps_compare(const lev_log *log, double *gps_speed_mps,
 int lev_log_resample(const lev_log *in, size_t seg, double dt_s,
                      lev_log *out, lev_error *err);
 
+/* Road grade from the altitude of segment `seg`, over the distance the
+ * speed sensor gives: grade_rad[i] = atan((z(s_i + L/2) - z(s_i - L/2)) /
+ * L) with z(s) linear between rows and the window clipped at the ends of
+ * the segment (0 when less than L/4 of road remains); L = window_m.  A
+ * window of some tens of metres turns GPS altitude steps of 1 m into
+ * grades a vehicle can drive.  grade_rad receives the segment's rows
+ * (seg_start[seg+1] - seg_start[seg] values). */
+int lev_log_grade(const lev_log *log, size_t seg, double window_m,
+                  double *grade_rad, lev_error *err);
+
 /* Speed of a regular log (from lev_log_resample, dt_s its step) as a drive
- * cycle (no grade: docs/logs.md says how to keep the altitude). */
-int lev_log_to_cycle(const lev_log *log, double dt_s, lev_cycle *out,
-                     lev_error *err);
+ * cycle; grade_rad (NULL: none) is copied as the cycle's grade. */
+int lev_log_to_cycle(const lev_log *log, double dt_s,
+                     const double *grade_rad, lev_cycle *out, lev_error *err);
 
 /* ------------------------------------------------------------------ */
 /* Filters (section 4.1.1)                                              */
@@ -379,8 +391,10 @@ typedef struct lev_cvt_id_options {
     double power_min_W;         /* map axis; both 0: the data's range      */
     double power_max_W;
     double ratio_reject_max;    /* samples with tau_g above: rejected as
-                                   impossible, default 2 x ratio_max       */
-    double ratio_reject_min;    /* below: rejected, default ratio_min / 2  */
+                                   impossible; <= 0 (default): 2 x the
+                                   vehicle's ratio_max                     */
+    double ratio_reject_min;    /* below: rejected; <= 0 (default): the
+                                   vehicle's ratio_min / 2                 */
 } lev_cvt_id_options;
 
 void lev_cvt_id_options_default(lev_cvt_id_options *o);

@@ -1,0 +1,222 @@
+/* levsim plot KIND: one figure of a run, of the range test or of a cycle,
+ * as PNG, SVG or PDF, and optionally the series it draws as CSV. */
+#include "cli.h"
+#include "plot.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#ifdef LEVSIM_HAVE_PLPLOT
+
+static const char PLOT_USAGE[] =
+    "usage: levsim plot KIND [options]\n"
+    "\n"
+    "Draws one figure (docs/plots.md) of the vehicle on the cycle, of the\n"
+    "range test or of the cycle alone, through PLplot's cairo drivers.\n"
+    "\n"
+    "kinds:\n";
+
+static const char PLOT_OPTIONS[] =
+    "\n"
+    "options:\n"
+    "  --out FILE           the figure; default KIND.png (KIND.svg, KIND.pdf with\n"
+    "                       --format); the format follows the extension\n"
+    "  --format F           png, svg or pdf\n"
+    "  --size WxH           pixels (PNG) or points (SVG, PDF); default per kind\n"
+    "                       (listed above)\n"
+    "  --data FILE          also write the series drawn as CSV: series,x,y,z\n"
+    "  --vehicle NAME|FILE  preset or vehicle file; default quadricycle\n"
+    "  --cycle NAME|FILE    built-in cycle or CSV; default ECE15 (range:\n"
+    "                       WMTC_PART1_REDUCED, as levsim range)\n"
+    "  --set KEY=VALUE      override a vehicle value (repeatable)\n"
+    "  --soc0 X             initial state of charge; default 1\n"
+    "  --dt S               simulation step, s; default 1\n"
+    "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
+    "  --band-s T           trace tolerance band in time, s; default 1\n"
+    "  --max-cycles N       (range) repetition limit; default 10000\n"
+    "  --excursion-s T      (range) longest excursion tolerated, s; default 0\n"
+    "  --wmtc               (range) WMTC tolerance: +-3.2 km/h, excursions < 2 s\n"
+    "  --strict             (range) stop on any excursion\n"
+    "  --quiet              print nothing on success\n"
+    "  --help               this text\n"
+    "\n"
+    "Exit status: 0 ok; 1 usage; 2 unusable input, or a figure the data cannot\n"
+    "support (a CVT map of a fixed-ratio gearbox); 3 the battery reached its\n"
+    "SOC floor (the figure covers the run up to there); 4 output error.\n";
+
+static const char *const SOURCE_NAME[] = {"run", "range test", "cycle"};
+
+/* The help text with the list of kinds (built once). */
+static const char *plot_help(void)
+{
+    static char buf[8192];
+    if (buf[0])
+        return buf;
+    size_t nk, len = 0;
+    const plot_kind *k = plot_kinds(&nk);
+    len += (size_t)snprintf(buf + len, sizeof buf - len, "%s", PLOT_USAGE);
+    for (size_t i = 0; i < nk && len < sizeof buf; i++)
+        len += (size_t)snprintf(buf + len, sizeof buf - len,
+                                "  %-11s %s\n              (%s; %dx%d; thesis: %s)\n",
+                                k[i].name, k[i].caption, SOURCE_NAME[k[i].source],
+                                k[i].width, k[i].height, k[i].thesis);
+    if (len < sizeof buf)
+        snprintf(buf + len, sizeof buf - len, "%s", PLOT_OPTIONS);
+    return buf;
+}
+
+static void list_kinds(FILE *f)
+{
+    size_t nk;
+    const plot_kind *k = plot_kinds(&nk);
+    for (size_t i = 0; i < nk; i++)
+        fprintf(f, "%s%s", i ? ", " : "", k[i].name);
+    fputc('\n', f);
+}
+
+int cmd_plot(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "levsim plot: name the figure to draw, one of: ");
+        list_kinds(stderr);
+        fprintf(stderr, "(see levsim plot --help)\n");
+        return EXIT_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+        fputs(plot_help(), stdout);
+        return EXIT_OK_;
+    }
+    const plot_kind *kind = plot_kind_find(argv[1]);
+    if (!kind) {
+        fprintf(stderr, "levsim plot: unknown figure '%s'; the figures are: ", argv[1]);
+        list_kinds(stderr);
+        return EXIT_USAGE;
+    }
+
+    plot_job job;
+    plot_job_init(&job);
+    const char *out = NULL, *format_s = NULL, *size_s = NULL, *data = NULL;
+    int quiet = 0, wmtc = 0, strict = 0;
+    static cli_list sets;
+    sets.n = 0;
+    double band_kmh = 2.0, band_s = 1.0, max_cycles = 10000, excursion = 0.0;
+    const cli_option options[] = {
+        {"--out", CLI_STRING, &out},          {"--format", CLI_STRING, &format_s},
+        {"--size", CLI_STRING, &size_s},      {"--data", CLI_STRING, &data},
+        {"--vehicle", CLI_STRING, &job.vehicle}, {"--cycle", CLI_STRING, &job.cycle},
+        {"--set", CLI_LIST, &sets},           {"--soc0", CLI_NUMBER, &job.run_opts.soc0},
+        {"--dt", CLI_NUMBER, &job.dt_s},      {"--band-kmh", CLI_NUMBER, &band_kmh},
+        {"--band-s", CLI_NUMBER, &band_s},    {"--max-cycles", CLI_NUMBER, &max_cycles},
+        {"--excursion-s", CLI_NUMBER, &excursion}, {"--wmtc", CLI_FLAG, &wmtc},
+        {"--strict", CLI_FLAG, &strict},      {"--quiet", CLI_FLAG, &quiet},
+        {NULL, 0, NULL}};
+    int p = cli_parse_options("plot", argc - 1, argv + 1, options, plot_help());
+    if (p)
+        return p > 0 ? EXIT_OK_ : EXIT_USAGE;
+    job.sets = sets.item;
+    job.nsets = sets.n;
+    job.run_opts.band_speed_mps = band_kmh / 3.6;
+    job.run_opts.band_time_s = band_s;
+    if (plot_range_options("plot", &job.range_opts, max_cycles, excursion, wmtc, strict,
+                      band_kmh, band_s))
+        return EXIT_USAGE;
+    if (!job.cycle && kind->source == PLOT_SRC_RANGE)
+        job.cycle = "WMTC_PART1_REDUCED";
+
+    int format = PLOT_PNG;
+    if (format_s && (format = plot_format_parse(format_s)) < 0) {
+        fprintf(stderr, "levsim plot: --format: '%s' is not one of png, svg, pdf\n",
+                format_s);
+        return EXIT_USAGE;
+    }
+    if (out) {
+        int from_ext = plot_format_of_path(out);
+        if (format_s && from_ext >= 0 && from_ext != format) {
+            fprintf(stderr, "levsim plot: --out %s is not a .%s file (--format %s)\n",
+                    out, plot_format_name(format), format_s);
+            return EXIT_USAGE;
+        }
+        if (!format_s) {
+            if (from_ext < 0) {
+                fprintf(stderr, "levsim plot: --out %s: cannot tell the format: "
+                        "end the name in .png, .svg or .pdf, or give --format\n", out);
+                return EXIT_USAGE;
+            }
+            format = from_ext;
+        }
+    }
+    char default_out[64];
+    if (!out) {
+        snprintf(default_out, sizeof default_out, "%s.%s", kind->name,
+                 plot_format_name(format));
+        out = default_out;
+    }
+    int width = kind->width, height = kind->height;
+    if (size_s && plot_parse_size(size_s, &width, &height)) {
+        fprintf(stderr, "levsim plot: --size: '%s' is not WIDTHxHEIGHT with each "
+                "from 200 to 10000\n", size_s);
+        return EXIT_USAGE;
+    }
+
+    int rc = plot_job_load(&job, "plot", kind->source != PLOT_SRC_CYCLE);
+    if (!rc && kind->source == PLOT_SRC_RUN)
+        rc = plot_job_run(&job, "plot");
+    if (!rc && kind->source == PLOT_SRC_RANGE)
+        rc = plot_job_range(&job, "plot");
+    if (rc) {
+        plot_job_free(&job);
+        return rc;
+    }
+
+    plot_input in;
+    plot_job_input(&job, &in);
+    cli_out dout = {0};
+    if (data) {
+        if (cli_out_open(&dout, data)) {
+            plot_job_free(&job);
+            return EXIT_OUTPUT;
+        }
+        plot_data_header(dout.f);
+    }
+    char why[1024];
+    int st = plot_figure(kind, &in, out, format, width, height, data ? dout.f : NULL,
+                         why, sizeof why);
+    if (st == PLOT_E_INPUT) {
+        fprintf(stderr, "levsim plot %s: %s\n", kind->name, why);
+        rc = EXIT_INPUT;
+    } else if (st) {
+        rc = EXIT_OUTPUT;
+    }
+    if (data) {
+        if (rc) { /* no half-written data file */
+            fclose(dout.f);
+            remove(dout.tmp);
+        } else if (cli_out_close(&dout)) {
+            rc = EXIT_OUTPUT;
+        }
+    }
+    if (!rc && !quiet)
+        printf("levsim plot: wrote %s (%s, %d x %d %s)%s%s\n", out,
+               plot_format_name(format), width, height,
+               format == PLOT_PNG ? "px" : "pt", data ? " and " : "", data ? data : "");
+    if (!rc && job.run_status == LEV_E_DEPLETED) {
+        fprintf(stderr, "levsim plot: %s\n", job.run_message);
+        rc = EXIT_DEPLETED;
+    }
+    plot_job_free(&job);
+    return rc;
+}
+
+#else /* built without PLplot */
+
+int cmd_plot(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    fputs("levsim plot: this levsim was built without PLplot "
+          "(cmake -DLEVSIM_PLOTS=OFF); install libplplot-dev, "
+          "plplot-driver-cairo and pkg-config, and configure again\n", stderr);
+    return EXIT_USAGE;
+}
+
+#endif

@@ -1,0 +1,553 @@
+/* levsim report: runs a vehicle on a cycle and the range test, and writes
+ * a folder with every figure (PNG, SVG, PDF), the data each draws, the
+ * summary table, the per-step and per-repetition files and an index.html
+ * that shows them. */
+#define _POSIX_C_SOURCE 200809L /* mkdir */
+#include "cli.h"
+#include "plot.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#ifdef LEVSIM_HAVE_PLPLOT
+
+static const char REPORT_HELP[] =
+    "usage: levsim report --out DIR [options]\n"
+    "\n"
+    "Runs the vehicle on the cycle (as levsim run) and the range test on the\n"
+    "same cycle (as levsim range), and writes into DIR every figure of\n"
+    "levsim plot (docs/plots.md) as PNG, SVG and PDF, the series each draws\n"
+    "(data/KIND.csv), the summary (summary.txt, summary.json), every step\n"
+    "(steps.csv), the range test's repetitions (range.csv) and index.html,\n"
+    "which shows them all with the summary table and the command that\n"
+    "redraws each figure.  A figure the vehicle cannot have (the CVT map of a\n"
+    "fixed-ratio gearbox) is left out with the reason in index.html.\n"
+    "\n"
+    "options:\n"
+    "  --out DIR            the folder (created, with its parents, if missing)\n"
+    "  --vehicle NAME|FILE  preset or vehicle file; default quadricycle\n"
+    "  --cycle NAME|FILE    built-in cycle or CSV; default ECE15\n"
+    "  --set KEY=VALUE      override a vehicle value (repeatable)\n"
+    "  --soc0 X             initial SOC of the run (the range test starts full);\n"
+    "                       default 1\n"
+    "  --dt S               simulation step, s; default 1\n"
+    "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
+    "  --band-s T           trace tolerance band in time, s; default 1\n"
+    "  --formats LIST       figure formats, comma-separated from png, svg, pdf;\n"
+    "                       default png,svg,pdf\n"
+    "  --no-range           leave the range test out\n"
+    "  --max-cycles N       range test repetition limit; default 10000\n"
+    "  --excursion-s T      range test: longest excursion tolerated, s; default 0\n"
+    "  --wmtc               range test: WMTC tolerance\n"
+    "  --strict             range test: stop on any excursion\n"
+    "  --charger-eff X      mains to battery efficiency for the recharge; 0.90\n"
+    "  --quiet              print nothing on success\n"
+    "  --help               this text\n"
+    "\n"
+    "Exit status: 0 ok; 1 usage; 2 unusable input; 3 the battery reached its\n"
+    "SOC floor during the run (the report covers it up to there); 4 output\n"
+    "error.\n";
+
+/* ---- small writers ------------------------------------------------------ */
+
+static void html_text(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '<': fputs("&lt;", f); break;
+        case '>': fputs("&gt;", f); break;
+        case '&': fputs("&amp;", f); break;
+        case '"': fputs("&quot;", f); break;
+        default: fputc(*s, f); break;
+        }
+    }
+}
+
+/* A word of a shell command, quoted when it needs it. */
+static void shell_word(char *buf, size_t size, size_t *len, const char *w)
+{
+    int plain = *w != '\0';
+    for (const char *p = w; *p; p++)
+        if (!(isalnum((unsigned char)*p) || strchr("-_./=,:+@%", *p)))
+            plain = 0;
+    if (*len >= size)
+        return;
+    if (plain) {
+        *len += (size_t)snprintf(buf + *len, size - *len, " %s", w);
+        return;
+    }
+    *len += (size_t)snprintf(buf + *len, size - *len, " '");
+    for (const char *p = w; *p && *len < size; p++) {
+        if (*p == '\'')
+            *len += (size_t)snprintf(buf + *len, size - *len, "'\\''");
+        else
+            *len += (size_t)snprintf(buf + *len, size - *len, "%c", *p);
+    }
+    if (*len < size)
+        *len += (size_t)snprintf(buf + *len, size - *len, "'");
+}
+
+static int make_dirs(const char *path)
+{
+    char buf[1024];
+    if (strlen(path) >= sizeof buf)
+        return -1;
+    snprintf(buf, sizeof buf, "%s", path);
+    for (char *p = buf + 1; *p; p++) {
+        if (*p != '/')
+            continue;
+        *p = '\0';
+        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
+            return -1;
+        *p = '/';
+    }
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST)
+        return -1;
+    struct stat st;
+    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? 0 : -1;
+}
+
+static int join(char *buf, size_t size, const char *dir, const char *name)
+{
+    int n = snprintf(buf, size, "%s/%s", dir, name);
+    if (n < 0 || (size_t)n >= size) {
+        fprintf(stderr, "levsim report: %s/%s: path too long\n", dir, name);
+        return -1;
+    }
+    return 0;
+}
+
+static int write_reps(const char *path, const lev_range_cycle *rows, size_t n)
+{
+    cli_out o;
+    if (cli_out_open(&o, path))
+        return -1;
+    fputs("repetition,complete,soc_start,soc_end,distance_km,charge_Ah,"
+          "battery_Wh,internal_Wh,battery_Wh_per_km,internal_Wh_per_km,"
+          "Ah_per_km,outside_band_s\n", o.f);
+    for (size_t k = 0; k < n; k++) {
+        const lev_range_cycle *w = &rows[k];
+        fprintf(o.f, "%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,"
+                "%.10g,%.10g\n", w->index, w->complete, w->soc_start, w->soc_end,
+                w->distance_m / 1000.0, w->charge_Ah, w->battery_Wh,
+                w->internal_Wh, w->Wh_per_km, w->internal_Wh_per_km,
+                w->Ah_per_km, w->outside_band_s);
+    }
+    return cli_out_close(&o);
+}
+
+static int write_summary_txt(const char *path, const plot_job *j)
+{
+    cli_out o;
+    if (cli_out_open(&o, path))
+        return -1;
+    print_summary(o.f, &j->veh, &j->cyc, &j->sum, &j->run_opts, &j->derived);
+    return cli_out_close(&o);
+}
+
+/* ---- index.html --------------------------------------------------------- */
+
+typedef struct fig_result {
+    const plot_kind *kind;
+    int drawn;
+    char why[1024];
+} fig_result;
+
+static void row(FILE *f, const char *label, const char *unit, const char *fmt,
+                double v)
+{
+    fputs("<tr><td>", f);
+    html_text(f, label);
+    fputs("</td><td class=\"n\">", f);
+    if (isfinite(v))
+        fprintf(f, fmt, v);
+    else
+        fputs("&ndash;", f);
+    fputs("</td><td>", f);
+    html_text(f, unit);
+    fputs("</td></tr>\n", f);
+}
+
+static void row_text(FILE *f, const char *label, const char *value)
+{
+    fputs("<tr><td>", f);
+    html_text(f, label);
+    fputs("</td><td class=\"n\">", f);
+    html_text(f, value);
+    fputs("</td><td></td></tr>\n", f);
+}
+
+static void summary_table(FILE *f, const plot_job *j)
+{
+    const lev_summary *s = &j->sum;
+    const double Wh = 3600.0;
+    fputs("<table>\n<tr><th>run</th><th>value</th><th>unit</th></tr>\n", f);
+    row(f, "distance driven", "km", "%.4f", s->distance_m / 1000.0);
+    row(f, "distance of the cycle", "km", "%.4f", s->distance_target_m / 1000.0);
+    row(f, "duration", "s", "%.0f", s->duration_s);
+    row(f, "energy at the wheels, positive", "Wh", "%.2f", s->e_wheel_pos_J / Wh);
+    row(f, "energy at the wheels, negative", "Wh", "%.2f", s->e_wheel_neg_J / Wh);
+    row(f, "motor mechanical energy, positive", "Wh", "%.2f", s->e_motor_mech_pos_J / Wh);
+    row(f, "motor mechanical energy, negative", "Wh", "%.2f", s->e_motor_mech_neg_J / Wh);
+    row(f, "motor electrical energy, positive", "Wh", "%.2f", s->e_motor_elec_pos_J / Wh);
+    row(f, "motor electrical energy, negative", "Wh", "%.2f", s->e_motor_elec_neg_J / Wh);
+    row(f, "battery energy at the terminals, net", "Wh", "%.2f", s->e_battery_J / Wh);
+    row(f, "battery consumption", "Wh/km", "%.2f", s->battery_Wh_per_km);
+    row(f, "charge", "Ah", "%.4f", s->charge_Ah);
+    row(f, "SOC at the start", "", "%.5f", s->soc0);
+    row(f, "SOC at the end", "", "%.5f", s->soc_final);
+    row(f, "SOC used", "%", "%.3f", 100.0 * s->delta_soc);
+    row(f, "peak wheel power", "W", "%.0f", s->p_wheel_peak_W);
+    row(f, "peak motor mechanical power", "W", "%.0f", s->p_motor_mech_peak_W);
+    row(f, "peak battery power", "W", "%.0f", s->p_battery_peak_W);
+    row(f, "lowest battery power (regeneration)", "W", "%.0f", s->p_battery_min_W);
+    row(f, "peak battery current", "A", "%.1f", s->current_peak_A);
+    row(f, "peak motor speed", "rpm", "%.0f", s->omega_motor_peak_radps * 30.0 / 3.14159265358979);
+    row(f, "mean gearbox ratio (moving)", "", "%.3f", s->ratio_mean);
+    row(f, "mean motor efficiency (motoring, energy-weighted)", "", "%.3f", s->eff_motor_mean);
+    row(f, "largest speed deficit", "km/h", "%.2f", s->speed_deficit_max_mps * 3.6);
+    row(f, "time outside the tolerance band", "s", "%.0f", s->time_outside_band_s);
+    row(f, "distance deficit", "km", "%.4f", s->distance_deficit_m / 1000.0);
+    row(f, "steps at the motor torque limit", "", "%.0f", (double)s->n_torque_limit);
+    row(f, "steps at the battery power limit", "", "%.0f", (double)s->n_batt_limit);
+    row(f, "steps at the governed top speed", "", "%.0f", (double)s->n_speed_limit);
+    row(f, "steps with the motor derated", "", "%.0f", (double)s->n_derated);
+    row(f, "energy audit residual", "%", "%.2e", s->audit_residual_pct);
+    if (j->run_status == LEV_E_DEPLETED)
+        row_text(f, "the battery reached its SOC floor", j->run_message);
+    fputs("</table>\n", f);
+}
+
+static void range_table(FILE *f, const plot_job *j)
+{
+    const lev_range_result *r = &j->range;
+    const lev_range_options *o = &j->range_opts;
+    fputs("<table>\n<tr><th>range test</th><th>value</th><th>unit</th></tr>\n", f);
+    row(f, "range", "km", "%.2f", r->range_km);
+    row(f, "repetitions of the cycle", "", "%.2f", r->cycles);
+    row_text(f, "stopped by", lev_range_stop_name(r->stop_reason));
+    row(f, "stopped at test time", "s", "%.0f", r->stop_time_s);
+    row(f, "SOC at the end", "", "%.4f", r->soc_end);
+    row(f, "battery energy out", "Wh", "%.1f", r->battery_Wh);
+    row(f, "battery consumption", "Wh/km", "%.2f", r->battery_Wh_per_km);
+    row(f, "charge", "Ah", "%.2f", r->charge_Ah);
+    row(f, "recharge current", "A", "%.1f", r->recharge_current_A);
+    row(f, "recharge time", "h", "%.2f", r->recharge_time_h);
+    row(f, "energy into the battery on recharge", "Wh", "%.1f", r->recharge_battery_Wh);
+    row(f, "charger efficiency", "", "%.2f", o->charger_eff);
+    row(f, "energy from the mains", "Wh", "%.1f", r->mains_Wh);
+    row(f, "consumption from the mains", "Wh/km", "%.2f", r->mains_Wh_per_km);
+    row(f, "outside the band on a full battery (per repetition)", "s", "%.0f",
+        r->outside_first_cycle_s);
+    fputs("</table>\n", f);
+}
+
+static int write_index(const char *path, const plot_job *j, const fig_result *figs,
+                       size_t nfigs, const int *formats, int nformats,
+                       const char *plot_args, int with_range)
+{
+    cli_out o;
+    if (cli_out_open(&o, path))
+        return -1;
+    FILE *f = o.f;
+    fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+          "<title>levsim report: ", f);
+    html_text(f, j->veh.name);
+    fputs(" on ", f);
+    html_text(f, j->cyc.name);
+    fputs("</title>\n<style>\n"
+          "body { font-family: sans-serif; max-width: 62em; margin: 1em auto; "
+          "padding: 0 1em; line-height: 1.4; }\n"
+          "table { border-collapse: collapse; margin: 0.5em 0 1.5em; }\n"
+          "td, th { border: 1px solid #bbb; padding: 0.15em 0.6em; }\n"
+          "th { background: #eee; text-align: left; }\n"
+          "td.n { text-align: right; font-variant-numeric: tabular-nums; }\n"
+          "figure { margin: 2em 0; }\n"
+          "figure img { width: 100%; height: auto; border: 1px solid #ddd; }\n"
+          "figcaption { margin-top: 0.4em; }\n"
+          "code { background: #f4f4f4; padding: 0 0.2em; }\n"
+          "</style>\n</head>\n<body>\n<h1>levsim report</h1>\n<p>Vehicle <b>", f);
+    html_text(f, j->veh.name);
+    fputs("</b> on cycle <b>", f);
+    html_text(f, j->cyc.name);
+    fprintf(f, "</b>, simulation step %g s, initial SOC %g; levsim %s.</p>\n",
+            j->cyc.dt_s, j->run_opts.soc0, LEVSIM_VERSION);
+
+    fputs("<h2 id=\"summary\">Summary</h2>\n", f);
+    summary_table(f, j);
+    if (with_range) {
+        fputs("<h2 id=\"range-test\">Range test</h2>\n<p>The cycle driven again "
+              "and again from full charge (docs/procedure.md); every repetition "
+              "is in <a href=\"range.csv\">range.csv</a>.</p>\n", f);
+        range_table(f, j);
+    }
+
+    fputs("<h2 id=\"figures\">Figures</h2>\n<ul>\n", f);
+    for (size_t k = 0; k < nfigs; k++) {
+        fprintf(f, "<li><a href=\"#fig-%s\">%s</a>: ", figs[k].kind->name,
+                figs[k].kind->name);
+        html_text(f, figs[k].kind->caption);
+        fputs(figs[k].drawn ? "</li>\n" : " (not drawn)</li>\n", f);
+    }
+    fputs("</ul>\n", f);
+    const char *img_ext = NULL;
+    for (int i = 0; i < nformats && !img_ext; i++)
+        if (formats[i] == PLOT_PNG)
+            img_ext = "png";
+    for (int i = 0; i < nformats && !img_ext; i++)
+        if (formats[i] == PLOT_SVG)
+            img_ext = "svg";
+    for (size_t k = 0; k < nfigs; k++) {
+        const plot_kind *kind = figs[k].kind;
+        fprintf(f, "<figure id=\"fig-%s\">\n", kind->name);
+        if (figs[k].drawn && img_ext) {
+            fprintf(f, "<img src=\"%s.%s\" width=\"%d\" height=\"%d\" alt=\"",
+                    kind->name, img_ext, kind->width, kind->height);
+            html_text(f, kind->caption);
+            fputs("\">\n", f);
+        }
+        fprintf(f, "<figcaption><b>%s</b>: ", kind->name);
+        html_text(f, kind->caption);
+        fputs(" (thesis: ", f);
+        html_text(f, kind->thesis);
+        fputs(").", f);
+        if (figs[k].drawn) {
+            fputs(" Files:", f);
+            for (int i = 0; i < nformats; i++)
+                fprintf(f, " <a href=\"%s.%s\">%s</a>", kind->name,
+                        plot_format_name(formats[i]), plot_format_name(formats[i]));
+            fprintf(f, ", <a href=\"data/%s.csv\">data</a>. Redraw: <code>levsim "
+                    "plot %s", kind->name, kind->name);
+            html_text(f, plot_args);
+            fputs("</code>", f);
+        } else {
+            fputs(" <b>Not drawn:</b> ", f);
+            html_text(f, figs[k].why);
+            fputs(".", f);
+        }
+        fputs("</figcaption>\n</figure>\n", f);
+    }
+    fputs("<h2 id=\"files\">Files</h2>\n<ul>\n"
+          "<li><a href=\"summary.txt\">summary.txt</a>: the summary as levsim run "
+          "prints it, with the energy audit</li>\n"
+          "<li><a href=\"summary.json\">summary.json</a>: the summary as JSON</li>\n"
+          "<li><a href=\"steps.csv\">steps.csv</a>: every step, every quantity of "
+          "the chain</li>\n", f);
+    if (with_range)
+        fputs("<li><a href=\"range.csv\">range.csv</a>: the range test per "
+              "repetition</li>\n", f);
+    fputs("<li><code>data/KIND.csv</code>: the series each figure draws "
+          "(series,x,y,z; docs/plots.md)</li>\n</ul>\n"
+          "<p>Not in this report yet: the road-test log and validation figures "
+          "of the thesis (GPS vs sensor speed, filters, simulated vs measured "
+          "SOC, the sensitivity grid; figures 4.1&ndash;4.9).</p>\n"
+          "</body>\n</html>\n", f);
+    return cli_out_close(&o);
+}
+
+/* ---- the command -------------------------------------------------------- */
+
+static int parse_formats(const char *s, int *formats, int *n)
+{
+    *n = 0;
+    char buf[64];
+    if (strlen(s) >= sizeof buf)
+        return -1;
+    snprintf(buf, sizeof buf, "%s", s);
+    for (char *tok = buf; tok && *tok;) {
+        char *comma = strchr(tok, ',');
+        if (comma)
+            *comma = '\0';
+        int f = plot_format_parse(tok);
+        if (f < 0)
+            return -1;
+        int seen = 0;
+        for (int i = 0; i < *n; i++)
+            seen |= formats[i] == f;
+        if (!seen)
+            formats[(*n)++] = f;
+        tok = comma ? comma + 1 : NULL;
+    }
+    return *n > 0 ? 0 : -1;
+}
+
+int cmd_report(int argc, char **argv)
+{
+    plot_job job;
+    plot_job_init(&job);
+    const char *dir = NULL, *formats_s = "png,svg,pdf";
+    int quiet = 0, no_range = 0, wmtc = 0, strict = 0;
+    static cli_list sets;
+    sets.n = 0;
+    double band_kmh = 2.0, band_s = 1.0, max_cycles = 10000, excursion = 0.0,
+           charger = 0.90;
+    const cli_option options[] = {
+        {"--out", CLI_STRING, &dir},          {"--formats", CLI_STRING, &formats_s},
+        {"--vehicle", CLI_STRING, &job.vehicle}, {"--cycle", CLI_STRING, &job.cycle},
+        {"--set", CLI_LIST, &sets},           {"--soc0", CLI_NUMBER, &job.run_opts.soc0},
+        {"--dt", CLI_NUMBER, &job.dt_s},      {"--band-kmh", CLI_NUMBER, &band_kmh},
+        {"--band-s", CLI_NUMBER, &band_s},    {"--no-range", CLI_FLAG, &no_range},
+        {"--max-cycles", CLI_NUMBER, &max_cycles},
+        {"--excursion-s", CLI_NUMBER, &excursion}, {"--wmtc", CLI_FLAG, &wmtc},
+        {"--strict", CLI_FLAG, &strict},      {"--charger-eff", CLI_NUMBER, &charger},
+        {"--quiet", CLI_FLAG, &quiet},        {NULL, 0, NULL}};
+    int p = cli_parse_options("report", argc, argv, options, REPORT_HELP);
+    if (p)
+        return p > 0 ? EXIT_OK_ : EXIT_USAGE;
+    if (!dir) {
+        fprintf(stderr, "levsim report: give the folder to write with --out DIR\n");
+        return EXIT_USAGE;
+    }
+    int formats[PLOT_NFORMATS], nformats;
+    if (parse_formats(formats_s, formats, &nformats)) {
+        fprintf(stderr, "levsim report: --formats: '%s' is not a comma-separated "
+                "list of png, svg, pdf\n", formats_s);
+        return EXIT_USAGE;
+    }
+    job.sets = sets.item;
+    job.nsets = sets.n;
+    job.run_opts.band_speed_mps = band_kmh / 3.6;
+    job.run_opts.band_time_s = band_s;
+    if (plot_range_options("report", &job.range_opts, max_cycles, excursion, wmtc,
+                           strict, band_kmh, band_s))
+        return EXIT_USAGE;
+    job.range_opts.charger_eff = charger;
+
+    /* the options that redraw each figure with levsim plot */
+    char plot_args[4096];
+    size_t alen = 0;
+    plot_args[0] = '\0';
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--out") || !strcmp(a, "--formats")) {
+            i++;
+            continue;
+        }
+        if (!strcmp(a, "--quiet") || !strcmp(a, "--no-range"))
+            continue;
+        if (!strcmp(a, "--charger-eff")) { /* no figure depends on it */
+            i++;
+            continue;
+        }
+        shell_word(plot_args, sizeof plot_args, &alen, a);
+    }
+
+    int rc = plot_job_load(&job, "report", 1);
+    if (!rc)
+        rc = plot_job_run(&job, "report");
+    if (!rc && !no_range)
+        rc = plot_job_range(&job, "report");
+    if (rc) {
+        plot_job_free(&job);
+        return rc;
+    }
+    char path[1100], data_dir[1100];
+    if (join(data_dir, sizeof data_dir, dir, "data") || make_dirs(data_dir)) {
+        fprintf(stderr, "levsim report: %s: cannot create the folder: %s\n", dir,
+                strerror(errno));
+        plot_job_free(&job);
+        return EXIT_OUTPUT;
+    }
+
+    plot_input in;
+    plot_job_input(&job, &in);
+    size_t nk;
+    const plot_kind *kinds = plot_kinds(&nk);
+    fig_result *figs = calloc(nk, sizeof *figs);
+    if (!figs) {
+        fprintf(stderr, "levsim report: out of memory\n");
+        plot_job_free(&job);
+        return EXIT_INPUT;
+    }
+    size_t nfigs = 0, drawn = 0;
+    for (size_t k = 0; k < nk && rc == EXIT_OK_; k++) {
+        if (kinds[k].source == PLOT_SRC_RANGE && no_range)
+            continue;
+        fig_result *r = &figs[nfigs++];
+        r->kind = &kinds[k];
+        char name[128];
+        snprintf(name, sizeof name, "%s.csv", kinds[k].name);
+        cli_out dout;
+        if (join(path, sizeof path, data_dir, name) || cli_out_open(&dout, path)) {
+            rc = EXIT_OUTPUT;
+            break;
+        }
+        plot_data_header(dout.f);
+        for (int i = 0; i < nformats && rc == EXIT_OK_; i++) {
+            snprintf(name, sizeof name, "%s.%s", kinds[k].name,
+                     plot_format_name(formats[i]));
+            if (join(path, sizeof path, dir, name)) {
+                rc = EXIT_OUTPUT;
+                break;
+            }
+            /* the data once, with the first format */
+            int st = plot_figure(&kinds[k], &in, path, formats[i], kinds[k].width,
+                                 kinds[k].height, i == 0 ? dout.f : NULL, r->why,
+                                 sizeof r->why);
+            if (st == PLOT_E_INPUT)
+                break;
+            if (st)
+                rc = EXIT_OUTPUT;
+            else
+                r->drawn = 1;
+        }
+        if (r->drawn && rc == EXIT_OK_) {
+            if (cli_out_close(&dout))
+                rc = EXIT_OUTPUT;
+            drawn++;
+        } else {
+            fclose(dout.f);
+            remove(dout.tmp);
+        }
+    }
+    if (rc == EXIT_OK_) {
+        int bad = 0;
+        bad |= join(path, sizeof path, dir, "steps.csv") ||
+               write_steps_csv(path, job.steps, job.sum.steps);
+        bad |= join(path, sizeof path, dir, "summary.json") ||
+               write_summary_json(path, &job.veh, &job.cyc, &job.sum, &job.run_opts,
+                                  job.run_status);
+        bad |= join(path, sizeof path, dir, "summary.txt") ||
+               write_summary_txt(path, &job);
+        if (!no_range)
+            bad |= join(path, sizeof path, dir, "range.csv") ||
+                   write_reps(path, job.reps, job.range.rows);
+        bad |= join(path, sizeof path, dir, "index.html") ||
+               write_index(path, &job, figs, nfigs, formats, nformats, plot_args,
+                           !no_range);
+        if (bad)
+            rc = EXIT_OUTPUT;
+    }
+    if (rc == EXIT_OK_ && !quiet) {
+        printf("levsim report: %s/index.html: %zu figures (%s) of vehicle '%s' on "
+               "cycle '%s'\n", dir, drawn, formats_s, job.veh.name, job.cyc.name);
+        for (size_t k = 0; k < nfigs; k++)
+            if (!figs[k].drawn)
+                printf("  %s not drawn: %s\n", figs[k].kind->name, figs[k].why);
+    }
+    if (rc == EXIT_OK_ && job.run_status == LEV_E_DEPLETED) {
+        fprintf(stderr, "levsim report: %s\n", job.run_message);
+        rc = EXIT_DEPLETED;
+    }
+    free(figs);
+    plot_job_free(&job);
+    return rc;
+}
+
+#else /* built without PLplot */
+
+int cmd_report(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    fputs("levsim report: this levsim was built without PLplot "
+          "(cmake -DLEVSIM_PLOTS=OFF); install libplplot-dev, "
+          "plplot-driver-cairo and pkg-config, and configure again\n", stderr);
+    return EXIT_USAGE;
+}
+
+#endif
