@@ -73,6 +73,11 @@ static void print_figures(FILE *f, const lev_energy_figures *g)
             g->battery_Wh_per_km[0], g->battery_Wh_per_km[1]);
     fprintf(f, "  estimated range [km]             %10.1f   %10.1f\n", g->range_km[0], g->range_km[1]);
     fprintf(f, "  mean range [km]                  %10.1f\n", g->range_mean_km);
+    for (int k = 0; k < 2; k++)
+        if (g->depleted[k])
+            fprintf(f, "  note: from SOC %g the battery ran out after %.3f km; "
+                       "that run's figures cover what it drove\n",
+                    g->soc_start[k], g->distance_run_m[k] / 1000.0);
 }
 
 static void print_range(FILE *f, const lev_range_result *r,

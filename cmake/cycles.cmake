@@ -34,11 +34,14 @@ set(LEVSIM_CYCLE_NAMES
   WMTC_PART1 WMTC_PART1_REDUCED WMTC_PART2 WMTC_PART3
   WLTC_CLASS1 WLTC_CLASS2 WLTC_CLASS3B
   UDDS FTP75 HWFET US06
-  ARTEMIS_URBAN ARTEMIS_RURAL ARTEMIS_MOTORWAY130)
+  ARTEMIS_URBAN ARTEMIS_RURAL ARTEMIS_MOTORWAY130
+  TWIZY_RSK_SYNTH)
 
 # One line each; the figures are those of check_figures.csv (duration, the
 # distance sum v*dt rounded to 1 m, top speed). tests/test_cycle.c checks the
 # "<duration> s, <distance> km" part against the loaded data.
+set(LEVSIM_CYCLE_DESC_TWIZY_RSK_SYNTH
+  "Twizy cycle synthesised from 17 real L7e trips (RSK dataset, CC BY 4.0), 1775 s, 21.473 km, max 79.37 km/h")
 set(LEVSIM_CYCLE_DESC_ECE15
   "ECE-15 elementary urban cycle (UNECE R83), 195 s, 1.015 km, max 50 km/h")
 set(LEVSIM_CYCLE_DESC_ECE15x4_UDC
@@ -90,6 +93,7 @@ set(LEVSIM_CYCLE_ALIASES_EUDC_LOWPOWER eudc-low eudc-lp eudc-90)
 set(LEVSIM_CYCLE_ALIASES_NEDC nedc-120)
 set(LEVSIM_CYCLE_ALIASES_NEDC_LOWPOWER nedc-low nedc-lp nedc-90)
 set(LEVSIM_CYCLE_ALIASES_WMTC_PART1 wmtc1 wmtc-1)
+set(LEVSIM_CYCLE_ALIASES_TWIZY_RSK_SYNTH twizy-synth twizy-rsk l7e-real)
 set(LEVSIM_CYCLE_ALIASES_WMTC_PART1_REDUCED wmtc1-reduced wmtc1r wmtc-1-reduced)
 set(LEVSIM_CYCLE_ALIASES_WMTC_PART2 wmtc2 wmtc-2)
 set(LEVSIM_CYCLE_ALIASES_WMTC_PART3 wmtc3 wmtc-3)

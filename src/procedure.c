@@ -21,8 +21,13 @@ int lev_energy_figures_compute(const lev_model *m, const lev_cycle *c,
         o.soc0 = soc0[k];
         lev_summary s;
         int st = lev_run(m, c, &o, NULL, &s, err);
-        if (st)
-            return st; /* includes depletion within the one cycle */
+        if (st == LEV_E_DEPLETED) {
+            out->depleted[k] = 1; /* the figures of the part it drove */
+            lev_error_clear(err);
+        } else if (st) {
+            return st;
+        }
+        out->distance_run_m[k] = s.distance_m;
         if (k == 0) {
             out->distance_m = s.distance_m;
             out->energy_no_regen_J = s.e_wheel_pos_J;

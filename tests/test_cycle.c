@@ -191,7 +191,7 @@ static void test_builtin_figures(void)
         lev_cycle_free(&f);
         lev_cycle_free(&c);
     }
-    CHECK_INT(count, 20);
+    CHECK_INT(count, 21);
 }
 
 static void expect_builtin(const char *query, const char *name)

@@ -33,6 +33,15 @@ static void energy_figures(void)
     /* near empty the same cycle takes more charge (lower OCV, higher R) */
     CHECK(g.charge_Ah[1] > g.charge_Ah[0] * 1.1);
     CHECK(g.delta_soc[1] > g.delta_soc[0]);
+    CHECK_INT(g.depleted[0] + g.depleted[1], 0);
+    lev_cycle_free(&c);
+    /* a cycle longer than what SOC 0.1 holds: that run covers what it drove */
+    CHECK_INT(lev_cycle_builtin("TWIZY_RSK_SYNTH", 1.0, &c, NULL), LEV_OK);
+    CHECK_INT(lev_energy_figures_compute(&model, &c, 1.0, 0.1, &g, NULL), LEV_OK);
+    CHECK_INT(g.depleted[0], 0);
+    CHECK_INT(g.depleted[1], 1);
+    CHECK(g.distance_run_m[1] < g.distance_run_m[0]);
+    CHECK_NEAR(g.delta_soc[1], 0.1, 1e-3); /* it used the 0.1 it had */
     lev_cycle_free(&c);
 }
 

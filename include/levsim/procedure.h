@@ -27,13 +27,17 @@ typedef struct lev_energy_figures {
     double charge_Ah[2];         /* net charge drawn over one cycle         */
     double delta_soc[2];
     double battery_Wh_per_km[2];
+    double distance_run_m[2];    /* driven in each run: less than the cycle
+                                    when the battery ran out (depleted)    */
+    int depleted[2];
     double range_km[2];          /* distance * (soc_max - soc_min) / dSOC:
                                     the whole window at that consumption   */
     double range_mean_km;
 } lev_energy_figures;
 
 /* Runs the cycle once from SOC soc_a and once from soc_b (thesis: 1 and
- * 0.1) and fills the figures. */
+ * 0.1) and fills the figures.  A run that reaches the SOC floor before the
+ * cycle ends gives its figures over the distance it drove (depleted[k]). */
 int lev_energy_figures_compute(const lev_model *m, const lev_cycle *c,
                                double soc_a, double soc_b,
                                lev_energy_figures *out, lev_error *err);
