@@ -1,5 +1,6 @@
-/* levsim plot KIND: one figure of a run, of the range test or of a cycle,
- * as PNG, SVG or PDF, and optionally the series it draws as CSV. */
+/* levsim plot KIND: one figure of a run, of the range test, of a cycle or
+ * of a road-test log, as PNG, SVG or PDF, and optionally the series it
+ * draws as CSV. */
 #include "cli.h"
 #include "plot.h"
 
@@ -12,7 +13,9 @@ static const char PLOT_USAGE[] =
     "usage: levsim plot KIND [options]\n"
     "\n"
     "Draws one figure (docs/plots.md) of the vehicle on the cycle, of the\n"
-    "range test or of the cycle alone, through PLplot's cairo drivers.\n"
+    "range test, of the cycle alone or of a road-test log, through PLplot's\n"
+    "cairo drivers.  With --log FILE the cycle is the log's speed, cleaned and\n"
+    "resampled as levsim log does and filtered (--filter, default sg:7:3).\n"
     "\n"
     "kinds:\n";
 
@@ -28,6 +31,14 @@ static const char PLOT_OPTIONS[] =
     "  --vehicle NAME|FILE  preset or vehicle file; default quadricycle\n"
     "  --cycle NAME|FILE    built-in cycle or CSV; default ECE15 (range:\n"
     "                       WMTC_PART1_REDUCED, as levsim range)\n"
+    "  --log FILE           a road-test log (docs/logs.md): the log figures draw\n"
+    "                       it, the others run the vehicle on its filtered speed\n"
+    "  --mapping FILE       the log's column mapping file (as levsim log)\n"
+    "  --column Q=COL[:U]   map one log column (repeatable; as levsim log)\n"
+    "  --filter SPEC        filter of the log's speed for the run (repeatable,\n"
+    "                       in order; as levsim log); default sg:7:3\n"
+    "  --zoom T0:T1         (filter figures) the close-up, s of log time;\n"
+    "                       default the 120 s where the filters change most\n"
     "  --set KEY=VALUE      override a vehicle value (repeatable)\n"
     "  --soc0 X             initial state of charge; default 1\n"
     "  --dt S               simulation step, s; default 1\n"
@@ -41,10 +52,11 @@ static const char PLOT_OPTIONS[] =
     "  --help               this text\n"
     "\n"
     "Exit status: 0 ok; 1 usage; 2 unusable input, or a figure the data cannot\n"
-    "support (a CVT map of a fixed-ratio gearbox); 3 the battery reached its\n"
-    "SOC floor (the figure covers the run up to there); 4 output error.\n";
+    "support (a CVT map of a fixed-ratio gearbox, the GPS figure of a log\n"
+    "without GPS); 3 the battery reached its SOC floor (the figure covers the\n"
+    "run up to there); 4 output error.\n";
 
-static const char *const SOURCE_NAME[] = {"run", "range test", "cycle"};
+static const char *const SOURCE_NAME[] = {"run", "range test", "cycle", "log"};
 
 /* The help text with the list of kinds (built once). */
 static const char *plot_help(void)
@@ -57,7 +69,7 @@ static const char *plot_help(void)
     len += (size_t)snprintf(buf + len, sizeof buf - len, "%s", PLOT_USAGE);
     for (size_t i = 0; i < nk && len < sizeof buf; i++)
         len += (size_t)snprintf(buf + len, sizeof buf - len,
-                                "  %-11s %s\n              (%s; %dx%d; thesis: %s)\n",
+                                "  %-16s %s\n                   (%s; %dx%d; thesis: %s)\n",
                                 k[i].name, k[i].caption, SOURCE_NAME[k[i].source],
                                 k[i].width, k[i].height, k[i].thesis);
     if (len < sizeof buf)
@@ -95,10 +107,11 @@ int cmd_plot(int argc, char **argv)
 
     plot_job job;
     plot_job_init(&job);
-    const char *out = NULL, *format_s = NULL, *size_s = NULL, *data = NULL;
+    const char *out = NULL, *format_s = NULL, *size_s = NULL, *data = NULL,
+               *zoom_s = NULL;
     int quiet = 0, wmtc = 0, strict = 0;
-    static cli_list sets;
-    sets.n = 0;
+    static cli_list sets, columns, filters;
+    sets.n = columns.n = filters.n = 0;
     double band_kmh = 2.0, band_s = 1.0, max_cycles = 10000, excursion = 0.0;
     const cli_option options[] = {
         {"--out", CLI_STRING, &out},          {"--format", CLI_STRING, &format_s},
@@ -109,10 +122,20 @@ int cmd_plot(int argc, char **argv)
         {"--band-s", CLI_NUMBER, &band_s},    {"--max-cycles", CLI_NUMBER, &max_cycles},
         {"--excursion-s", CLI_NUMBER, &excursion}, {"--wmtc", CLI_FLAG, &wmtc},
         {"--strict", CLI_FLAG, &strict},      {"--quiet", CLI_FLAG, &quiet},
-        {NULL, 0, NULL}};
+        {"--log", CLI_STRING, &job.log_path}, {"--mapping", CLI_STRING, &job.mapping},
+        {"--column", CLI_LIST, &columns},     {"--filter", CLI_LIST, &filters},
+        {"--zoom", CLI_STRING, &zoom_s},      {NULL, 0, NULL}};
     int p = cli_parse_options("plot", argc - 1, argv + 1, options, plot_help());
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
+    if (plot_log_options("plot", &job, &columns, &filters, zoom_s))
+        return EXIT_USAGE;
+    if (kind->source == PLOT_SRC_LOG && !job.log_path) {
+        fprintf(stderr, "levsim plot %s: the figure draws a road-test log: give "
+                "--log FILE (and --mapping FILE when its columns do not have "
+                "levsim's standard names)\n", kind->name);
+        return EXIT_USAGE;
+    }
     job.sets = sets.item;
     job.nsets = sets.n;
     job.run_opts.band_speed_mps = band_kmh / 3.6;
@@ -120,7 +143,8 @@ int cmd_plot(int argc, char **argv)
     if (plot_range_options("plot", &job.range_opts, max_cycles, excursion, wmtc, strict,
                       band_kmh, band_s))
         return EXIT_USAGE;
-    if (!job.cycle && kind->source == PLOT_SRC_RANGE)
+    job.log_figures_only = kind->source == PLOT_SRC_LOG;
+    if (!job.cycle && !job.log_path && kind->source == PLOT_SRC_RANGE)
         job.cycle = "WMTC_PART1_REDUCED";
 
     int format = PLOT_PNG;
@@ -158,7 +182,8 @@ int cmd_plot(int argc, char **argv)
         return EXIT_USAGE;
     }
 
-    int rc = plot_job_load(&job, "plot", kind->source != PLOT_SRC_CYCLE);
+    int rc = plot_job_load(&job, "plot", kind->source != PLOT_SRC_CYCLE &&
+                                             kind->source != PLOT_SRC_LOG);
     if (!rc && kind->source == PLOT_SRC_RUN)
         rc = plot_job_run(&job, "plot");
     if (!rc && kind->source == PLOT_SRC_RANGE)

@@ -4,6 +4,7 @@
  * that shows them. */
 #define _POSIX_C_SOURCE 200809L /* mkdir */
 #include "cli.h"
+#include "log_cli.h"
 #include "plot.h"
 
 #include <ctype.h>
@@ -24,13 +25,25 @@ static const char REPORT_HELP[] =
     "(data/KIND.csv), the summary (summary.txt, summary.json), every step\n"
     "(steps.csv), the range test's repetitions (range.csv) and index.html,\n"
     "which shows them all with the summary table and the command that\n"
-    "redraws each figure.  A figure the vehicle cannot have (the CVT map of a\n"
-    "fixed-ratio gearbox) is left out with the reason in index.html.\n"
+    "redraws each figure.  A figure the data cannot support (the CVT map of a\n"
+    "fixed-ratio gearbox, the GPS figure of a log without GPS) is left out\n"
+    "with the reason in index.html.\n"
+    "\n"
+    "With --log FILE the cycle is the road-test log's speed, read and cleaned\n"
+    "as levsim log does, resampled to --dt and filtered (--filter, default the\n"
+    "thesis's sg:7:3); the report adds the log's figures (GPS vs sensor speed,\n"
+    "the filter comparisons), its cleaning and GPS numbers in index.html and\n"
+    "the cycle the vehicle ran (log_cycle.csv, as levsim log --out writes it).\n"
     "\n"
     "options:\n"
     "  --out DIR            the folder (created, with its parents, if missing)\n"
     "  --vehicle NAME|FILE  preset or vehicle file; default quadricycle\n"
     "  --cycle NAME|FILE    built-in cycle or CSV; default ECE15\n"
+    "  --log FILE           a road-test log instead of a cycle (docs/logs.md)\n"
+    "  --mapping FILE       the log's column mapping file (as levsim log)\n"
+    "  --column Q=COL[:U]   map one log column (repeatable; as levsim log)\n"
+    "  --filter SPEC        filter of the log's speed for the run (repeatable,\n"
+    "                       in order; as levsim log); default sg:7:3\n"
     "  --set KEY=VALUE      override a vehicle value (repeatable)\n"
     "  --soc0 X             initial SOC of the run (the range test starts full);\n"
     "                       default 1\n"
@@ -246,6 +259,86 @@ static void range_table(FILE *f, const plot_job *j)
     fputs("</table>\n", f);
 }
 
+/* A row whose value is text that may be long: left-aligned, over the
+ * value and unit columns. */
+static void row_wide(FILE *f, const char *label, const char *value)
+{
+    fputs("<tr><td>", f);
+    html_text(f, label);
+    fputs("</td><td colspan=\"2\">", f);
+    html_text(f, value);
+    fputs("</td></tr>\n", f);
+}
+
+/* The log: what levsim log prints of it, and the cycle made of it. */
+static void log_table(FILE *f, const plot_job *j)
+{
+    const lev_log *raw = &j->log_raw, *g = &j->log_clean;
+    const lev_clean_report *r = &j->log_rep;
+    char text[1400];
+    size_t len = 0;
+    text[0] = '\0';
+    for (int q = 0; q < LEV_LOG_QTY_COUNT && len < sizeof text; q++)
+        if (raw->q[q])
+            len += (size_t)snprintf(text + len, sizeof text - len, "%s%s \xe2\x86\x90 %s [%s]",
+                                    len ? "; " : "", lev_log_qty_name(q),
+                                    raw->column[q], lev_log_unit_name(raw->unit[q]));
+    fputs("<table>\n<tr><th>road-test log</th><th>value</th><th>unit or action"
+          "</th></tr>\n", f);
+    row_wide(f, "file", j->log_path);
+    if (j->mapping)
+        row_wide(f, "mapping", j->mapping);
+    row_wide(f, "columns", text);
+    row_wide(f, "columns not used", raw->unused[0] ? raw->unused : "-");
+    row(f, "rows read", "", "%.0f", (double)r->rows_read);
+    row(f, "rows kept", "", "%.0f", (double)r->rows_kept);
+    row(f, "duration", "s", "%.0f", r->duration_s);
+    row(f, "median interval", "s", "%g", r->dt_median_s);
+    for (int k = 0; k < LEV_CLEAN_KIND_COUNT; k++) {
+        if ((k == LEV_CLEAN_GPS_GLITCH && (!g->q[LEV_LOG_LAT] || !g->q[LEV_LOG_LON])) ||
+            (k == LEV_CLEAN_ALT_GLITCH && !g->q[LEV_LOG_ALT]) ||
+            (k == LEV_CLEAN_SOC_RANGE && !g->q[LEV_LOG_SOC]) ||
+            k == LEV_CLEAN_SHORT_SEGMENT)
+            continue;
+        snprintf(text, sizeof text, "cleaning: %s", lev_clean_kind_name(k));
+        for (char *p = text; *p; p++)
+            if (*p == '_')
+                *p = ' ';
+        row(f, text, r->count[k] ? lev_clean_kind_action(k, LEV_GAP_BRIDGE) : "",
+            "%.0f", (double)r->count[k]);
+    }
+    if (r->count[LEV_CLEAN_GAP]) {
+        row(f, "gaps: time in total (bridged linearly)", "s", "%.0f", r->gap_total_s);
+        row(f, "gaps: longest", "s", "%.0f", r->gap_max_s);
+        row(f, "gaps: distance the bridges add", "km", "%.3f", r->gap_distance_m / 1000.0);
+    }
+    row(f, "distance (speed sensor)", "km", "%.3f", r->distance_sensor_m / 1000.0);
+    if (j->gps_mps) {
+        const lev_gps_report *p = &j->gps;
+        row(f, "GPS fixes", "", "%.0f", (double)p->n_fixes);
+        row(f, "GPS fixes: median interval", "s", "%.3g", p->fix_interval_median_s);
+        row(f, "GPS: distance over the fixes' span", "km", "%.3f", p->distance_gps_m / 1000.0);
+        row(f, "speed sensor: distance over the same span", "km", "%.3f",
+            p->distance_sensor_m / 1000.0);
+        row(f, "GPS - sensor distance", "%", "%+.2f", p->distance_diff_pct);
+        row(f, "GPS - sensor speed: RMS per fix interval", "km/h", "%.2f",
+            p->rms_interval_mps * 3.6);
+        row(f, "GPS - sensor speed: RMS per row", "km/h", "%.2f", p->rms_sample_mps * 3.6);
+        row(f, "GPS - sensor speed: mean", "km/h", "%+.2f", p->bias_mps * 3.6);
+    } else {
+        row_wide(f, "GPS speed", j->gps_why);
+    }
+    double dist = 0.0;
+    for (size_t i = 1; i < j->cyc.n; i++)
+        dist += j->cyc.speed_mps[i] * j->cyc.dt_s;
+    cli_filter_chain_text(j->log_filter, j->nlog_filter, text, sizeof text);
+    row(f, "resampled: samples", "", "%.0f", (double)j->log_res.n);
+    row(f, "resampled: step", "s", "%g", j->cyc.dt_s);
+    row_wide(f, "speed filter of the cycle the vehicle runs", text);
+    row(f, "cycle distance (as levsim run integrates it)", "km", "%.3f", dist / 1000.0);
+    fputs("</table>\n", f);
+}
+
 static int write_index(const char *path, const plot_job *j, const fig_result *figs,
                        size_t nfigs, const int *formats, int nformats,
                        const char *plot_args, int with_range)
@@ -272,13 +365,29 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
           "code { background: #f4f4f4; padding: 0 0.2em; }\n"
           "</style>\n</head>\n<body>\n<h1>levsim report</h1>\n<p>Vehicle <b>", f);
     html_text(f, j->veh.name);
-    fputs("</b> on cycle <b>", f);
+    fputs(j->have_log ? "</b> on the log <b>" : "</b> on cycle <b>", f);
     html_text(f, j->cyc.name);
     fprintf(f, "</b>, simulation step %g s, initial SOC %g; levsim %s.</p>\n",
             j->cyc.dt_s, j->run_opts.soc0, LEVSIM_VERSION);
+    if (j->have_log) {
+        char chain[256];
+        cli_filter_chain_text(j->log_filter, j->nlog_filter, chain, sizeof chain);
+        fputs("<p>The cycle is the speed of the road-test log <code>", f);
+        html_text(f, j->log_path);
+        fputs("</code>, cleaned as <code>levsim log</code> cleans it (gaps bridged), "
+              "resampled to the step and filtered with <code>", f);
+        html_text(f, chain);
+        fputs("</code>: <a href=\"log_cycle.csv\">log_cycle.csv</a>, as <code>levsim "
+              "log --out</code> writes it. The run starts at the initial SOC above, "
+              "not at the log's.</p>\n", f);
+    }
 
     fputs("<h2 id=\"summary\">Summary</h2>\n", f);
     summary_table(f, j);
+    if (j->have_log) {
+        fputs("<h2 id=\"log\">Road-test log</h2>\n", f);
+        log_table(f, j);
+    }
     if (with_range) {
         fputs("<h2 id=\"range-test\">Range test</h2>\n<p>The cycle driven again "
               "and again from full charge (docs/procedure.md); every repetition "
@@ -340,11 +449,18 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
     if (with_range)
         fputs("<li><a href=\"range.csv\">range.csv</a>: the range test per "
               "repetition</li>\n", f);
+    if (j->have_log)
+        fputs("<li><a href=\"log_cycle.csv\">log_cycle.csv</a>: the cycle the "
+              "vehicle ran, the log's filtered speed (time_s, speed_kmh)</li>\n", f);
     fputs("<li><code>data/KIND.csv</code>: the series each figure draws "
-          "(series,x,y,z; docs/plots.md)</li>\n</ul>\n"
-          "<p>Not in this report yet: the road-test log and validation figures "
-          "of the thesis (GPS vs sensor speed, filters, simulated vs measured "
-          "SOC, the sensitivity grid; figures 4.1&ndash;4.9).</p>\n"
+          "(series,x,y,z; docs/plots.md)</li>\n</ul>\n", f);
+    if (!j->have_log)
+        fputs("<p>With <code>--log FILE</code> the report runs the vehicle on a "
+              "road-test log and adds its figures (GPS vs sensor speed, the "
+              "filter comparisons; thesis figures 4.1&ndash;4.3).</p>\n", f);
+    fputs("<p>Not in this report yet: the validation figures of the thesis "
+          "(simulated vs measured SOC with the regression line, the sensitivity "
+          "grid; figures 4.5&ndash;4.9).</p>\n"
           "</body>\n</html>\n", f);
     return cli_out_close(&o);
 }
@@ -381,8 +497,8 @@ int cmd_report(int argc, char **argv)
     plot_job_init(&job);
     const char *dir = NULL, *formats_s = "png,svg,pdf";
     int quiet = 0, no_range = 0, wmtc = 0, strict = 0;
-    static cli_list sets;
-    sets.n = 0;
+    static cli_list sets, columns, filters;
+    sets.n = columns.n = filters.n = 0;
     double band_kmh = 2.0, band_s = 1.0, max_cycles = 10000, excursion = 0.0,
            charger = 0.90;
     const cli_option options[] = {
@@ -394,10 +510,15 @@ int cmd_report(int argc, char **argv)
         {"--max-cycles", CLI_NUMBER, &max_cycles},
         {"--excursion-s", CLI_NUMBER, &excursion}, {"--wmtc", CLI_FLAG, &wmtc},
         {"--strict", CLI_FLAG, &strict},      {"--charger-eff", CLI_NUMBER, &charger},
-        {"--quiet", CLI_FLAG, &quiet},        {NULL, 0, NULL}};
+        {"--quiet", CLI_FLAG, &quiet},
+        {"--log", CLI_STRING, &job.log_path}, {"--mapping", CLI_STRING, &job.mapping},
+        {"--column", CLI_LIST, &columns},     {"--filter", CLI_LIST, &filters},
+        {NULL, 0, NULL}};
     int p = cli_parse_options("report", argc, argv, options, REPORT_HELP);
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
+    if (plot_log_options("report", &job, &columns, &filters, NULL))
+        return EXIT_USAGE;
     if (!dir) {
         fprintf(stderr, "levsim report: give the folder to write with --out DIR\n");
         return EXIT_USAGE;
@@ -465,7 +586,8 @@ int cmd_report(int argc, char **argv)
     }
     size_t nfigs = 0, drawn = 0;
     for (size_t k = 0; k < nk && rc == EXIT_OK_; k++) {
-        if (kinds[k].source == PLOT_SRC_RANGE && no_range)
+        if ((kinds[k].source == PLOT_SRC_RANGE && no_range) ||
+            (kinds[k].source == PLOT_SRC_LOG && !job.have_log))
             continue;
         fig_result *r = &figs[nfigs++];
         r->kind = &kinds[k];
@@ -516,6 +638,11 @@ int cmd_report(int argc, char **argv)
         if (!no_range)
             bad |= join(path, sizeof path, dir, "range.csv") ||
                    write_reps(path, job.reps, job.range.rows);
+        if (job.have_log)
+            bad |= join(path, sizeof path, dir, "log_cycle.csv") ||
+                   cli_write_cycle_csv(path, job.log_res.q[LEV_LOG_TIME],
+                                       job.cyc.speed_mps, NULL, "grade_rad",
+                                       job.cyc.n);
         bad |= join(path, sizeof path, dir, "index.html") ||
                write_index(path, &job, figs, nfigs, formats, nformats, plot_args,
                            !no_range);
@@ -524,7 +651,8 @@ int cmd_report(int argc, char **argv)
     }
     if (rc == EXIT_OK_ && !quiet) {
         printf("levsim report: %s/index.html: %zu figures (%s) of vehicle '%s' on "
-               "cycle '%s'\n", dir, drawn, formats_s, job.veh.name, job.cyc.name);
+               "%s '%s'\n", dir, drawn, formats_s, job.veh.name,
+               job.have_log ? "the log" : "cycle", job.cyc.name);
         for (size_t k = 0; k < nfigs; k++)
             if (!figs[k].drawn)
                 printf("  %s not drawn: %s\n", figs[k].kind->name, figs[k].why);

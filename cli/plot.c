@@ -16,12 +16,16 @@
 #include <sys/stat.h>
 
 #define LEGEND_MAX 8
+#define PANELS_MAX 8
 
 struct plot_ctx {
     FILE *data;
     double ch_x, ch_y;      /* one character height, normalized page units */
     int npanels;
     double left, right, top, bottom, gap, panel_h; /* normalized */
+    unsigned own_x;         /* bit i: panel i labels its own x axis        */
+    int grid;               /* the current panel has the light grid        */
+    double ptop[PANELS_MAX];/* top edge of each panel                      */
     int panel;              /* current, 0 = top                            */
     double wx0, wx1, wy0, wy1, xtick, ytick;
     char xlabel[128], ylabel[128];
@@ -106,13 +110,13 @@ void plot_data_header(FILE *f)
  * (Okabe-Ito, whose lightness differs from one to the next). */
 enum { COL_BG = 0, COL_FG = 1, COL_GRID = 2, COL_REF = 3, COL_BLUE = 4,
        COL_VERMILLION = 5, COL_GREEN = 6, COL_PURPLE = 7, COL_WHITE = 8,
-       NCOLOURS = 9 };
+       COL_SHADE = 9, NCOLOURS = 10 };
 
 static void set_palette(void)
 {
-    static const PLINT r[NCOLOURS] = {255, 0, 215, 175, 0, 213, 0, 204, 255};
-    static const PLINT g[NCOLOURS] = {255, 0, 215, 175, 84, 94, 158, 121, 255};
-    static const PLINT b[NCOLOURS] = {255, 0, 215, 175, 147, 0, 115, 167, 255};
+    static const PLINT r[NCOLOURS] = {255, 0, 215, 175, 0, 213, 0, 204, 255, 236};
+    static const PLINT g[NCOLOURS] = {255, 0, 215, 175, 84, 94, 158, 121, 255, 236};
+    static const PLINT b[NCOLOURS] = {255, 0, 215, 175, 147, 0, 115, 167, 255, 236};
     plscmap0(r, g, b, NCOLOURS);
 }
 
@@ -313,6 +317,12 @@ static void measure(plot_ctx *c)
 
 void plot_layout(plot_ctx *c, int n, double right_ch, const char *title)
 {
+    plot_layout_x(c, n, right_ch, title, 0u);
+}
+
+void plot_layout_x(plot_ctx *c, int n, double right_ch, const char *title,
+                   unsigned own_x)
+{
     pladv(0);
     {
         PLFLT def, ht, x0, x1, y0, y1;
@@ -323,13 +333,24 @@ void plot_layout(plot_ctx *c, int n, double right_ch, const char *title)
         chr_size(1.0);
     }
     measure(c);
-    c->npanels = n > 0 ? n : 1;
+    c->npanels = n < 1 ? 1 : n > PANELS_MAX ? PANELS_MAX : n;
     c->left = 8.8 * c->ch_x;
     c->right = 1.0 - (2.5 + right_ch) * c->ch_x;
     c->top = 1.0 - 5.4 * c->ch_y;
     c->bottom = 4.8 * c->ch_y;
     c->gap = 2.6 * c->ch_y;
-    c->panel_h = (c->top - c->bottom - (c->npanels - 1) * c->gap) / c->npanels;
+    /* a panel above the bottom one with its own x axis needs the bottom
+     * margin's room for its tick labels and axis label, plus the gap */
+    c->own_x = own_x & ((1u << (c->npanels - 1)) - 1u);
+    double gaps = 0.0;
+    for (int i = 0; i < c->npanels - 1; i++)
+        gaps += c->gap + ((c->own_x >> i) & 1u ? c->bottom : 0.0);
+    c->panel_h = (c->top - c->bottom - gaps) / c->npanels;
+    double y = c->top;
+    for (int i = 0; i < c->npanels; i++) {
+        c->ptop[i] = y;
+        y -= c->panel_h + c->gap + ((c->own_x >> i) & 1u ? c->bottom : 0.0);
+    }
     plvpor(0.0, 1.0, 0.0, 1.0);
     plwind(0.0, 1.0, 0.0, 1.0);
     plcol0(COL_FG);
@@ -357,8 +378,8 @@ void plot_layout(plot_ctx *c, int n, double right_ch, const char *title)
 void plot_panel(plot_ctx *c, int i, double x0, double x1, double y0,
                 double y1, const char *xlabel, const char *ylabel, int grid)
 {
-    c->panel = i;
-    double ytop = c->top - i * (c->panel_h + c->gap);
+    c->panel = i < 0 ? 0 : i >= c->npanels ? c->npanels - 1 : i;
+    double ytop = c->ptop[c->panel];
     plvpor(c->left, c->right, ytop - c->panel_h, ytop);
     plwind(x0, x1, y0, y1);
     plsxax(7, 0); /* plain numbers up to 7 digits, no "(x10^4)" */
@@ -374,6 +395,7 @@ void plot_panel(plot_ctx *c, int i, double x0, double x1, double y0,
     snprintf(c->xlabel, sizeof c->xlabel, "%s", xlabel ? xlabel : "");
     snprintf(c->ylabel, sizeof c->ylabel, "%s", ylabel ? ylabel : "");
     c->nleg = 0;
+    c->grid = grid;
     if (grid) {
         plcol0(COL_GRID);
         pllsty(1);
@@ -404,7 +426,7 @@ static void draw_legend(plot_ctx *c);
 
 void plot_panel_finish(plot_ctx *c)
 {
-    int last = c->panel == c->npanels - 1;
+    int last = c->panel == c->npanels - 1 || ((c->own_x >> c->panel) & 1u);
     plcol0(COL_FG);
     pllsty(1);
     plwidth(1.0);
@@ -522,7 +544,7 @@ static void draw_legend(plot_ctx *c)
     double avail = (c->right - c->left) / c->ch_x;
     if (width * scale > avail)
         scale = avail / width > 0.6 ? avail / width : 0.6;
-    double ytop = c->top - c->panel * (c->panel_h + c->gap);
+    double ytop = c->ptop[c->panel];
     double y = ytop + 0.95 * c->ch_y * scale;
     double x = c->right - width * scale * c->ch_x;
     if (x < c->left)
@@ -535,7 +557,17 @@ static void draw_legend(plot_ctx *c)
         const style *s = style_of(c->leg_style[k]);
         int bare = !c->leg_line[k] && c->leg_marker[k] < 0;
         double x0 = x, x1 = x + (bare ? 0.0 : sample) * scale * c->ch_x;
-        if (c->leg_line[k]) {
+        if (c->leg_line[k] == 2) { /* a shaded span: a small filled box */
+            double h = 0.42 * scale * c->ch_y;
+            PLFLT xs[5] = {x0, x1, x1, x0, x0}, ys[5] = {y - h, y - h, y + h, y + h, y - h};
+            plcol0(COL_SHADE);
+            plpsty(0);
+            plfill(4, xs, ys);
+            plcol0(COL_REF);
+            pllsty(1);
+            plwidth(0.8);
+            plline(5, xs, ys);
+        } else if (c->leg_line[k]) {
             use_style(s);
             PLFLT xs[2] = {x0, x1}, ys[2] = {y, y};
             plline(2, xs, ys);
@@ -590,6 +622,61 @@ void plot_hline(plot_ctx *c, int style_i, const char *label, double y)
     PLFLT xs[2] = {c->wx0, c->wx1}, ys[2] = {y, y};
     plline(2, xs, ys);
     add_legend(c, label, style_i, -1, 1);
+}
+
+void plot_note_box(plot_ctx *c, double rx, double ry, double just,
+                   const char *text)
+{
+    const double size = 0.9;
+    double ytop = c->ptop[c->panel];
+    double px = c->left + rx * (c->right - c->left);
+    double py = ytop - c->panel_h + ry * c->panel_h;
+    double w = text_chars(text) * size * c->ch_x, pad = 0.4 * c->ch_x;
+    double h = 0.75 * size * c->ch_y;
+    PLFLT xs[5] = {px - just * w - pad, px + (1.0 - just) * w + pad, 0, 0, 0};
+    xs[2] = xs[1];
+    xs[3] = xs[4] = xs[0];
+    PLFLT ys[5] = {py - h, py - h, py + h, py + h, py - h};
+    plvpor(0.0, 1.0, 0.0, 1.0);
+    plwind(0.0, 1.0, 0.0, 1.0);
+    plcol0(COL_BG);
+    plpsty(0);
+    plfill(4, xs, ys);
+    plcol0(COL_REF);
+    pllsty(1);
+    plwidth(0.8);
+    plline(5, xs, ys);
+    plcol0(COL_FG);
+    chr_size(size);
+    plptex(px, py, 1.0, 0.0, just, text);
+    chr_size(1.0);
+    plvpor(c->left, c->right, ytop - c->panel_h, ytop);
+    plwind(c->wx0, c->wx1, c->wy0, c->wy1);
+}
+
+void plot_xspan(plot_ctx *c, double x0, double x1, const char *label)
+{
+    double a = x0 > c->wx0 ? x0 : c->wx0, b = x1 < c->wx1 ? x1 : c->wx1;
+    if (b > a) {
+        PLFLT xs[4] = {a, b, b, a}, ys[4] = {c->wy0, c->wy0, c->wy1, c->wy1};
+        plcol0(COL_SHADE);
+        plpsty(0);
+        plfill(4, xs, ys);
+        /* the span's edges, so that it shows on paper that drops the fill */
+        plcol0(COL_REF);
+        pllsty(1);
+        plwidth(1.0);
+        PLFLT ex[2] = {a, a}, ey[2] = {c->wy0, c->wy1};
+        plline(2, ex, ey);
+        ex[0] = ex[1] = b;
+        plline(2, ex, ey);
+        if (c->grid) { /* the grid again, over the fill */
+            plcol0(COL_GRID);
+            plwidth(0.8);
+            plbox("g", c->xtick, 0, "g", c->ytick, 0);
+        }
+    }
+    add_legend(c, label, PLOT_S_REF, -1, 2);
 }
 
 void plot_note(plot_ctx *c, double rx, double ry, double just, const char *text)
@@ -680,7 +767,7 @@ void plot_colorbar(plot_ctx *c, const char *title, const double *lev,
     int nb = nlev - 1;
     if (nb < 1)
         return;
-    double ytop = c->top - c->panel * (c->panel_h + c->gap);
+    double ytop = c->ptop[c->panel];
     double x0 = c->right + 1.3 * c->ch_x, x1 = x0 + 1.5 * c->ch_x;
     double y1 = ytop - 0.4 * c->ch_y, y0 = ytop - c->panel_h;
     plvpor(x0, x1, y0, y1);

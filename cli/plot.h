@@ -6,6 +6,7 @@
 #define LEVSIM_CLI_PLOT_H
 
 #include "levsim/levsim.h"
+#include "levsim/log.h"
 #include "levsim/procedure.h"
 
 #include <stddef.h>
@@ -27,7 +28,8 @@ int plot_format_of_path(const char *path);
 enum {
     PLOT_SRC_RUN = 0,   /* one run of the vehicle on the cycle               */
     PLOT_SRC_RANGE = 1, /* the range test of the vehicle on the cycle        */
-    PLOT_SRC_CYCLE = 2  /* the cycle alone                                   */
+    PLOT_SRC_CYCLE = 2, /* the cycle alone                                   */
+    PLOT_SRC_LOG = 3    /* a road-test log (--log FILE)                      */
 };
 
 /* Everything a figure may need; what its source does not need may be NULL. */
@@ -40,6 +42,16 @@ typedef struct plot_input {
     const lev_range_cycle *reps;    /* PLOT_SRC_RANGE: every repetition    */
     size_t nreps;
     const lev_range_result *range;
+    /* PLOT_SRC_LOG (plot_logs.c) */
+    const lev_log *log;             /* the cleaned log, one part (bridged) */
+    const lev_log *log_res;         /* the same resampled to log_dt_s      */
+    double log_dt_s;
+    const double *gps_mps;          /* GPS interval speed of every row of
+                                       log, or NULL: gps_why says why      */
+    const lev_gps_report *gps;
+    const char *gps_why;
+    double zoom_t0, zoom_t1;        /* filter figures' close-up, log time;
+                                       NAN: chosen from the data           */
 } plot_input;
 
 /* Drawing state of one figure (plot.c). */
@@ -107,6 +119,12 @@ enum { PLOT_M_DOT = 0, PLOT_M_CIRCLE, PLOT_M_TRIANGLE, PLOT_M_SQUARE,
  * (a colour bar).  The figure title goes above the top panel. */
 void plot_layout(plot_ctx *c, int n, double right_ch, const char *title);
 
+/* The same, but the panels whose bit is set in own_x (bit i for panel i)
+ * draw their own x axis (tick labels and label), for a panel whose x range
+ * differs from the panels below it (an overview above a close-up). */
+void plot_layout_x(plot_ctx *c, int n, double right_ch, const char *title,
+                   unsigned own_x);
+
 /* Starts panel i (0 = top) with world x0..x1, y0..y1.  xlabel is drawn
  * under the bottom panel only; ylabel beside the panel.  grid: draw the
  * light grid. */
@@ -140,6 +158,16 @@ void plot_data_row(plot_ctx *c, const char *series, double x, double y,
 /* Horizontal line at y over the whole panel (e.g. a limit), in the legend
  * as label (may be NULL); not data. */
 void plot_hline(plot_ctx *c, int style, const char *label, double y);
+
+/* The same on a white box with a grey edge, over what was drawn (a note
+ * that may lie on data); draw it after the series. */
+void plot_note_box(plot_ctx *c, double rx, double ry, double just,
+                   const char *text);
+
+/* A light shaded span x0 .. x1 over the whole height of the panel, edged
+ * in grey (draw it before the series); in the legend as label (may be
+ * NULL) with a small shaded box; not data. */
+void plot_xspan(plot_ctx *c, double x0, double x1, const char *label);
 
 /* A text in the panel's legend row, with no sample. */
 void plot_legend_note(plot_ctx *c, const char *text);
@@ -203,7 +231,22 @@ void plot_extent_value(plot_extent *e, double v);
 void plot_extent_range(const plot_extent *e, double *lo, double *hi,
                        double empty_lo, double empty_hi);
 
+/* ---- the road-test log figures (plot_logs.c) ---------------------------- */
+
+/* The figures of a log: GPS-derived vs sensor speed (thesis figure 4.1),
+ * moving average and Hampel (4.2), Savitzky-Golay orders 5 and 3 (4.3). */
+int plot_check_gps(const plot_input *in, char *why, size_t nwhy);
+int plot_check_filter_ma_hampel(const plot_input *in, char *why, size_t nwhy);
+int plot_check_filter_sg(const plot_input *in, char *why, size_t nwhy);
+void plot_draw_gps(plot_ctx *c, const plot_input *in);
+void plot_draw_filter_ma_hampel(plot_ctx *c, const plot_input *in);
+void plot_draw_filter_sg(plot_ctx *c, const plot_input *in);
+
 /* ---- the simulation behind the figures (plot_job.c) --------------------- */
+
+#define PLOT_FILTERS_MAX 16
+
+struct cli_list;
 
 /* What `levsim plot` and `levsim report` simulate: options in, results out. */
 typedef struct plot_job {
@@ -227,11 +270,30 @@ typedef struct plot_job {
     lev_range_cycle *reps;
     lev_range_result range;
     int have_range;
+    /* a road-test log instead of a cycle: options (log_path NULL: none) */
+    const char *log_path, *mapping;
+    const struct cli_list *columns;     /* --column assignments, or NULL   */
+    lev_filter_spec log_filter[PLOT_FILTERS_MAX]; /* the run's speed filter */
+    int nlog_filter;                    /* 0: the thesis's sg:7:3          */
+    double zoom_t0, zoom_t1;            /* --zoom; NAN: from the data      */
+    int log_figures_only;               /* 1: only the log's own figures
+                                           are drawn: a speed filter that
+                                           cannot run leaves no cycle, not
+                                           an error                        */
+    /* results: the log read and cleaned as levsim log does (gaps bridged),
+     * resampled to dt_s; the cycle (cyc) is its filtered speed */
+    int have_log;
+    lev_log log_raw, log_clean, log_res;
+    lev_clean_report log_rep;
+    double *gps_mps;                    /* per row of log_clean, or NULL   */
+    lev_gps_report gps;
+    char gps_why[1024];
 } plot_job;
 
 void plot_job_init(plot_job *j);
 
-/* Loads the cycle and, with need_vehicle, the vehicle and its model.
+/* Loads the cycle (or, with log_path, reads the log and makes the cycle of
+ * its filtered speed) and, with need_vehicle, the vehicle and its model.
  * Prints the error (prefixed "levsim CMD: ") and returns EXIT_INPUT, or
  * EXIT_OK_. */
 int plot_job_load(plot_job *j, const char *cmd, int need_vehicle);
@@ -247,6 +309,13 @@ int plot_job_range(plot_job *j, const char *cmd);
 void plot_job_input(const plot_job *j, plot_input *in);
 
 void plot_job_free(plot_job *j);
+
+/* The log options of levsim plot and levsim report into the job: --log
+ * and --cycle exclude each other, --mapping, --column and --filter need
+ * --log, --filter specs as levsim log reads them, --zoom "T0:T1" with
+ * T0 < T1 (may be NULL).  Prints the error and returns -1 on a bad one. */
+int plot_log_options(const char *cmd, plot_job *j, const struct cli_list *columns,
+                     const struct cli_list *filters, const char *zoom);
 
 /* Sets the range-test options as levsim range reads them (--max-cycles a
  * whole number 1 .. 1e6, --wmtc, --strict, the band).  Prints the error and

@@ -767,6 +767,14 @@ static const plot_kind KINDS[] = {
      "figure 5.1", PLOT_SRC_CYCLE, 1200, 700, check_cycle, draw_cycle},
     {"safd", "the cycle's speed-acceleration frequency distribution",
      "section 5.1", PLOT_SRC_CYCLE, 1200, 800, check_cycle, draw_safd},
+    /* the road-test log (plot_logs.c) */
+    {"gps", "the log's speed from the GPS fixes vs the speed sensor, and their difference",
+     "figure 4.1", PLOT_SRC_LOG, 1200, 1100, plot_check_gps, plot_draw_gps},
+    {"filter-ma-hampel", "the log's sensor speed: original vs moving average (7) and Hampel (7, 1.5 sigma)",
+     "figure 4.2", PLOT_SRC_LOG, 1200, 1100, plot_check_filter_ma_hampel,
+     plot_draw_filter_ma_hampel},
+    {"filter-sg", "the log's sensor speed: original vs Savitzky-Golay of order 5 and 3 (window 7)",
+     "figure 4.3", PLOT_SRC_LOG, 1200, 1100, plot_check_filter_sg, plot_draw_filter_sg},
 };
 
 const plot_kind *plot_kinds(size_t *count)
