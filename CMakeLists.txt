@@ -56,3 +56,16 @@ if(LEVSIM_PLOTS)
   target_link_libraries(levsim-cli PRIVATE PkgConfig::PLPLOT)
   target_compile_definitions(levsim-cli PRIVATE LEVSIM_HAVE_PLPLOT=1)
 endif()
+
+# ---- Validation and calibration (issue 4): levsim validate, sweep and fit
+# run trips in parallel threads (the library stays single-threaded); the
+# sweep benchmark links the same engine (cli/validate_common.c, without the
+# command-line part).
+find_package(Threads REQUIRED)
+target_link_libraries(levsim-cli PRIVATE Threads::Threads)
+add_executable(levsim-bench-sweep bench/bench_sweep.c cli/validate_common.c)
+target_compile_options(levsim-bench-sweep PRIVATE ${LEVSIM_WARNINGS})
+target_include_directories(levsim-bench-sweep PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_compile_definitions(levsim-bench-sweep PRIVATE VC_ENGINE_ONLY=1
+  LEVSIM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(levsim-bench-sweep PRIVATE levsim Threads::Threads)

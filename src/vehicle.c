@@ -244,7 +244,8 @@ const char *const *lev_vehicle_preset_names(void) { return PRESETS; }
  * front and 145/80R13 rear (rear drive), a fixed reduction of 9.23.
  * Assumed (docs/presets.md): driver 75 kg, C_x 0.64 on 2.0 m2, K_r 0.010,
  * rated power 8 kW, 7500 rpm, 55 % of the weight on the driven rear axle,
- * pack 16 series NMC cells of 106 Ah (57.6 V nominal), 60 mOhm, aux 150 W,
+ * pack 16 series NMC cells of 106 Ah (57.6 V nominal), 15 mOhm (fitted
+ * to the RSK logs), aux 150 W,
  * inverter 0.95, reduction efficiency 0.96. */
 static void preset_twizy(lev_vehicle *v)
 {
@@ -273,7 +274,9 @@ static void preset_twizy(lev_vehicle *v)
     lev_build_motor_eff_map(v);
     v->aux_power_W = 150.0;
     v->capacity_Ah = 106.0;
-    lev_build_li_ion_tables(v, 16, 106.0, 0.060);
+    /* 15 mOhm: fitted on the 17 RSK trips (docs/validation.md); the
+     * first guess, 60 mOhm, drained the simulated pack 12 points too fast */
+    lev_build_li_ion_tables(v, 16, 106.0, 0.015);
 }
 
 /* Changchun BEV (logs of Yuan et al. 2024).  Published: chassis-dyno road

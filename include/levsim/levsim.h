@@ -188,7 +188,8 @@ int lev_road_load_from_abc(const lev_vehicle *v, double A_N, double B_Nspm,
 void lev_vehicle_default(lev_vehicle *v);
 
 /* Known preset names: "quadricycle", "quadricycle-initial" (table 3.2 first
- * estimates: K_r 0.002, aux 130 W). Returns LEV_E_UNKNOWN for others. */
+ * estimates: K_r 0.002, aux 130 W), "twizy" and "changchun" (the vehicles
+ * of the shipped logs, docs/presets.md). Returns LEV_E_UNKNOWN for others. */
 int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err);
 
 /* NULL-terminated list of preset names. */
