@@ -295,6 +295,15 @@ int cmd_range(int argc, char **argv)
     }
     if (json && write_json(json, &veh, &cyc, &fig, &res, &ro))
         rc = EXIT_OUTPUT;
+    if (res.stop_reason == LEV_STOP_NO_MOTION) {
+        fprintf(stderr, "levsim range: vehicle '%s' cannot drive cycle '%s': "
+                        "%.3f km of its %.3f km in the first repetition (%.0f s "
+                        "outside the band); no range test\n",
+                veh.name, cyc.name, res.range_km, lev_cycle_distance_m(&cyc) / 1000.0,
+                res.outside_first_cycle_s);
+        if (!rc)
+            rc = EXIT_INPUT;
+    }
     if (table && write_table(table, rows, res.rows))
         rc = EXIT_OUTPUT;
 done:

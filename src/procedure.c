@@ -53,6 +53,7 @@ const char *lev_range_stop_name(int stop)
     case LEV_STOP_POWER: return "battery_power";
     case LEV_STOP_FLOOR: return "soc_floor";
     case LEV_STOP_MAX_CYCLES: return "max_cycles";
+    case LEV_STOP_NO_MOTION: return "cannot_start";
     default: return "none";
     }
 }
@@ -197,8 +198,16 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
             rows[rep] = row;
             res->rows = (size_t)rep + 1;
         }
-        if (rep == 0)
+        if (rep == 0) {
             res->outside_first_cycle_s = row.outside_band_s;
+            /* a cycle the vehicle cannot drive (too steep, too fast for any
+             * motion at all): repeating it would only drain the battery */
+            double want = lev_cycle_distance_m(c);
+            if (!stop && want > 0.0 && row.distance_m < 0.01 * want) {
+                stop = LEV_STOP_NO_MOTION;
+                res->stop_time_s = step.time_s;
+            }
+        }
         dist += row.distance_m;
         e_batt += row.battery_Wh;
         amp_s += row.charge_Ah;

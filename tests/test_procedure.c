@@ -190,6 +190,27 @@ static void callback_and_limits(void)
     lev_cycle_free(&c);
 }
 
+static void cycle_it_cannot_start(void)
+{
+    /* 75 % all the way: the quadricycle cannot move; one repetition, not
+     * thousands until the auxiliaries empty the battery */
+    lev_vehicle v;
+    lev_vehicle_default(&v);
+    CHECK_INT(lev_model_init(&model, &v, NULL), LEV_OK);
+    double sp[31], gr[31];
+    for (int i = 0; i <= 30; i++) {
+        sp[i] = i < 10 ? 2.0 * i / 3.6 : i < 20 ? 20.0 / 3.6 : (30 - i) * 2.0 / 3.6;
+        gr[i] = atan(0.75);
+    }
+    lev_cycle c = {.name = "wall", .dt_s = 1.0, .n = 31, .speed_mps = sp, .grade_rad = gr};
+    lev_range_result r;
+    CHECK_INT(lev_range_test(&model, &c, NULL, rows, 10, NULL, NULL, &r, NULL), LEV_OK);
+    CHECK_INT(r.stop_reason, LEV_STOP_NO_MOTION);
+    CHECK_INT(r.cycles_complete, 1);
+    CHECK(r.range_km < 0.01 * lev_cycle_distance_m(&c) / 1000.0);
+    CHECK(strcmp(lev_range_stop_name(r.stop_reason), "cannot_start") == 0);
+}
+
 int main(void)
 {
     energy_figures();
@@ -197,5 +218,6 @@ int main(void)
     recharge_hand_calculation();
     battery_power_stop();
     callback_and_limits();
+    cycle_it_cannot_start();
     return CHECK_DONE();
 }

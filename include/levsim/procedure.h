@@ -49,10 +49,13 @@ typedef enum lev_range_stop {
     LEV_STOP_TRACE = 1,      /* left the tolerance band (motor, derate)   */
     LEV_STOP_POWER = 2,      /* left it because the battery power fell    */
     LEV_STOP_FLOOR = 3,      /* the SOC reached the battery's floor        */
-    LEV_STOP_MAX_CYCLES = 4  /* the repetition limit was reached          */
+    LEV_STOP_MAX_CYCLES = 4, /* the repetition limit was reached          */
+    LEV_STOP_NO_MOTION = 5   /* the first repetition covered under 1 % of
+                                the cycle's distance: it cannot be driven */
 } lev_range_stop;
 
-/* "trace", "battery_power", "soc_floor", "max_cycles" or "none". */
+/* "trace", "battery_power", "soc_floor", "max_cycles", "cannot_start" or
+ * "none". */
 const char *lev_range_stop_name(int stop);
 
 typedef struct lev_range_options {

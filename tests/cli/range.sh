@@ -23,6 +23,18 @@ expect 1 "whole number" -- "$LEVSIM" range --max-cycles 0.5
 expect 1 "unknown option" -- "$LEVSIM" range --bogus
 expect 2 "charger_eff" -- "$LEVSIM" range --charger-eff 2
 
+# a cycle the vehicle cannot even start: one repetition and a clear message
+printf 'time_s,speed_kmh,grade_pct\n0,0,75\n10,20,75\n20,20,75\n30,0,75\n' > "$TMP/wall.csv"
+expect 2 "cannot drive cycle 'wall'" -- "$LEVSIM" range --cycle "$TMP/wall.csv"
+# synthesis: no trips, trips that never stop, an unreachable target
+expect 1 "name at least one cycle" -- "$LEVSIM" cycle synth --out "$TMP/s.csv"
+printf 'time_s,speed_kmh\n0,30\n100,30\n' > "$TMP/flat.csv"
+expect 2 "no micro-trip" -- "$LEVSIM" cycle synth "$TMP/flat.csv" --out "$TMP/s.csv"
+expect 2 "less than the target duration" -- "$LEVSIM" cycle synth ECE15 --duration-s 100000 --out "$TMP/s.csv"
+check "no cycle written on failure" test ! -e "$TMP/s.csv"
+expect 0 "synthesised cycle" -- "$LEVSIM" cycle synth ECE15x4_UDC UDDS --seed 3 --out "$TMP/s.csv"
+check "synth csv" test "$(head -2 "$TMP/s.csv" | tail -1)" = "time_s,speed_kmh"
+
 expect 0 "max speed" -- "$LEVSIM" cycle stats ECE15
 expect 0 "median" -- "$LEVSIM" cycle stats ECE15 EUDC WMTC_PART1_REDUCED
 expect 0 "idle below 0.50 km/h" -- "$LEVSIM" cycle stats --stop-kmh 0.5 ECE15
