@@ -71,8 +71,19 @@ static void print_figures(FILE *f, const lev_energy_figures *g)
             100.0 * g->delta_soc[0], 100.0 * g->delta_soc[1]);
     fprintf(f, "  battery [Wh/km]                  %10.2f   %10.2f\n",
             g->battery_Wh_per_km[0], g->battery_Wh_per_km[1]);
-    fprintf(f, "  estimated range [km]             %10.1f   %10.1f\n", g->range_km[0], g->range_km[1]);
-    fprintf(f, "  mean range [km]                  %10.1f\n", g->range_mean_km);
+    /* no SOC used (a downhill cycle): the range is undefined, "n/a" */
+    char r0[32], r1[32], rm[32];
+    snprintf(r0, sizeof r0, "%10.1f", g->range_km[0]);
+    if (!isfinite(g->range_km[0]))
+        snprintf(r0, sizeof r0, "%10s", "n/a");
+    snprintf(r1, sizeof r1, "%10.1f", g->range_km[1]);
+    if (!isfinite(g->range_km[1]))
+        snprintf(r1, sizeof r1, "%10s", "n/a");
+    snprintf(rm, sizeof rm, "%10.1f", g->range_mean_km);
+    if (!isfinite(g->range_mean_km))
+        snprintf(rm, sizeof rm, "%10s", "n/a");
+    fprintf(f, "  estimated range [km]             %s   %s\n", r0, r1);
+    fprintf(f, "  mean range [km]                  %s\n", rm);
     for (int k = 0; k < 2; k++)
         if (g->depleted[k])
             fprintf(f, "  note: from SOC %g the battery ran out after %.3f km; "

@@ -126,9 +126,9 @@ int lev_cycle_stats_compute(const lev_cycle *c, const lev_stats_options *o,
     out->accel_share = (double)acc / (double)n;
     out->decel_share = (double)dec / (double)n;
     out->cruise_share = 1.0 - out->idle_share - out->accel_share - out->decel_share;
-    out->stops_per_km = dist > 0.0 ? (double)out->stops / (dist / 1000.0) : 0.0;
-    out->rpa_mps2 = dist > 0.0 ? rpa / dist : 0.0;
-    out->pke_mps2 = dist > 0.0 ? pke / dist : 0.0;
+    out->stops_per_km = dist >= LEV_MIN_DISTANCE_M ? (double)out->stops / (dist / 1000.0) : 0.0;
+    out->rpa_mps2 = dist >= LEV_MIN_DISTANCE_M ? rpa / dist : 0.0;
+    out->pke_mps2 = dist >= LEV_MIN_DISTANCE_M ? pke / dist : 0.0;
     if (nva) {
         /* 95th percentile, linear between order statistics (the "type 7"
          * rule of common statistics packages) */

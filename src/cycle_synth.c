@@ -285,7 +285,7 @@ int lev_cycle_synthesize(const lev_cycle *trips, size_t ntrips,
                 if (a > o->stats.accel_threshold_mps2)
                     rpa += c->speed_mps[i] * a * dt;
             }
-            p->rpa = p->distance_m > 0.0 ? rpa / p->distance_m : 0.0;
+            p->rpa = p->distance_m >= LEV_MIN_DISTANCE_M ? rpa / p->distance_m : 0.0;
             pool_s += p->duration_s;
             pool_m += p->distance_m;
         }

@@ -20,6 +20,10 @@ int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
 int lev_fail(lev_error *err, int status, const char *file, int line,
              const char *field, const char *fmt, ...) LEV_PRINTF(6, 7);
 
+/* Below this distance a per-km figure is reported as 0: a subnormal
+ * distance would turn it into infinity (1 mm). */
+#define LEV_MIN_DISTANCE_M 1e-3
+
 /* Reads a whole file into a NUL-terminated malloc'd buffer. */
 int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
 

@@ -38,7 +38,7 @@ int lev_energy_figures_compute(const lev_model *m, const lev_cycle *c,
         out->charge_Ah[k] = s.charge_Ah;
         out->delta_soc[k] = s.delta_soc;
         out->battery_Wh_per_km[k] = s.battery_Wh_per_km;
-        out->range_km[k] = s.delta_soc > 0.0
+        out->range_km[k] = s.delta_soc > 1e-12
                                ? s.distance_m / 1000.0 * window / s.delta_soc
                                : INFINITY;
     }
@@ -191,9 +191,9 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
         row.complete = i >= c->n;
         row.soc_end = st.soc;
         double km = row.distance_m / 1000.0;
-        row.Wh_per_km = km > 0.0 ? row.battery_Wh / km : 0.0;
-        row.internal_Wh_per_km = km > 0.0 ? row.internal_Wh / km : 0.0;
-        row.Ah_per_km = km > 0.0 ? row.charge_Ah / km : 0.0;
+        row.Wh_per_km = km >= LEV_MIN_DISTANCE_M / 1000.0 ? row.battery_Wh / km : 0.0;
+        row.internal_Wh_per_km = km >= LEV_MIN_DISTANCE_M / 1000.0 ? row.internal_Wh / km : 0.0;
+        row.Ah_per_km = km >= LEV_MIN_DISTANCE_M / 1000.0 ? row.charge_Ah / km : 0.0;
         if (rows && (size_t)rep < rows_cap) {
             rows[rep] = row;
             res->rows = (size_t)rep + 1;
@@ -230,7 +230,7 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
     res->soc_end = st.soc;
     res->charge_Ah = amp_s;
     res->battery_Wh = e_batt;
-    res->battery_Wh_per_km = dist > 0.0 ? e_batt / (dist / 1000.0) : 0.0;
+    res->battery_Wh_per_km = dist >= LEV_MIN_DISTANCE_M ? e_batt / (dist / 1000.0) : 0.0;
     /* recharge back to the starting SOC at constant current */
     res->recharge_current_A = i_ch;
     double soc_from = st.soc; /* the last step may pass the floor a little */
@@ -242,7 +242,7 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
     res->recharge_loss_Wh = loss_J / 3600.0;
     res->mains_Wh = res->recharge_battery_Wh / o->charger_eff;
     res->charger_loss_Wh = res->mains_Wh - res->recharge_battery_Wh;
-    res->mains_Wh_per_km = dist > 0.0 ? res->mains_Wh / (dist / 1000.0) : 0.0;
+    res->mains_Wh_per_km = dist >= LEV_MIN_DISTANCE_M ? res->mains_Wh / (dist / 1000.0) : 0.0;
 out:
     free(ref);
     return status;

@@ -251,10 +251,10 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
     sum->speed_deficit_mean_mps =
         sum->n_trace_miss ? def_sum / (double)sum->n_trace_miss : 0.0;
     sum->ratio_mean = moving ? ratio_sum / (double)moving : 0.0;
-    sum->eff_motor_mean = sum->e_motor_elec_pos_J > 0.0
+    sum->eff_motor_mean = sum->e_motor_elec_pos_J > 1e-9
                               ? sum->e_motor_mech_pos_J / sum->e_motor_elec_pos_J
                               : 0.0;
-    sum->battery_Wh_per_km = sum->distance_m > 0.0
+    sum->battery_Wh_per_km = sum->distance_m >= LEV_MIN_DISTANCE_M
                                  ? (sum->e_battery_J / 3600.0) /
                                        (sum->distance_m / 1000.0)
                                  : 0.0;
