@@ -40,6 +40,82 @@ target_link_libraries(levsim-bench PRIVATE levsim)
 enable_testing()
 add_subdirectory(tests)
 
+# ---- Robustness (issue 7): fuzz targets, their replay, bad-input catalogue --
+# Always: each fuzz/fuzz_*.c target linked with fuzz/replay.c runs its corpus
+# (fuzz/corpus/<target>/) and crash reproducers (fuzz/crashes/<target>/) once
+# under ctest, and tests/test_catalogue.sh runs the catalogue of bad inputs
+# (tests/catalogue/*/) and checks docs/bad-input.md against it.
+# With -DLEVSIM_FUZZ=ON (clang only): the libFuzzer binaries fuzz_<target>,
+# linked with an instrumented copy of the library (fuzz/README.md).
+option(LEVSIM_FUZZ "Build the libFuzzer targets of fuzz/ (needs clang)" OFF)
+# one target per reader: fuzz/fuzz_<target>.c
+file(GLOB _lev_fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.c)
+set(LEVSIM_FUZZ_TARGETS)
+foreach(src ${_lev_fuzz_sources})
+  get_filename_component(_lev_name ${src} NAME_WE)
+  string(REGEX REPLACE "^fuzz_" "" _lev_name ${_lev_name})
+  list(APPEND LEVSIM_FUZZ_TARGETS ${_lev_name})
+endforeach()
+foreach(t ${LEVSIM_FUZZ_TARGETS})
+  add_executable(replay_${t} fuzz/fuzz_${t}.c fuzz/replay.c)
+  target_compile_options(replay_${t} PRIVATE ${LEVSIM_WARNINGS})
+  target_include_directories(replay_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_definitions(replay_${t} PRIVATE
+    LEVSIM_FUZZ_MAPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/maps")
+  target_link_libraries(replay_${t} PRIVATE levsim)
+  set(_lev_inputs)
+  foreach(d corpus crashes)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${d}/${t})
+      list(APPEND _lev_inputs ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${d}/${t})
+    endif()
+  endforeach()
+  if(_lev_inputs)
+    add_test(NAME fuzz_replay_${t} COMMAND replay_${t} ${_lev_inputs})
+  endif()
+  # fuzz/open/<target>/: reproducers of known problems outside the readers,
+  # expected to fail in strict mode until they are fixed (fuzz/README.md)
+  file(GLOB _lev_open CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/open/${t}/*)
+  foreach(f ${_lev_open})
+    get_filename_component(_lev_name ${f} NAME_WE)
+    # passes while the replay fails (abort() included, which WILL_FAIL
+    # would not invert)
+    add_test(NAME fuzz_open_${t}_${_lev_name}
+             COMMAND sh -c "! \"$0\" \"$1\"" $<TARGET_FILE:replay_${t}> ${f})
+    set_tests_properties(fuzz_open_${t}_${_lev_name} PROPERTIES
+                         ENVIRONMENT LEVSIM_FUZZ_STRICT=1)
+  endforeach()
+endforeach()
+add_test(NAME catalogue
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_catalogue.sh
+                 $<TARGET_FILE:levsim-cli> ${CMAKE_CURRENT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/tests)
+
+if(LEVSIM_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LEVSIM_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_C_COMPILER=clang")
+  endif()
+  set(LEVSIM_FUZZ_FLAGS -g -O1 -fno-omit-frame-pointer
+      -fsanitize=address,undefined -fno-sanitize-recover=all)
+  # the library again, with coverage instrumentation and the sanitizers
+  add_library(levsim_fuzz STATIC ${LEVSIM_LIB_SOURCES} ${LEVSIM_CYCLE_SOURCES})
+  target_include_directories(levsim_fuzz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_options(levsim_fuzz PRIVATE ${LEVSIM_WARNINGS}
+                         ${LEVSIM_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+  target_link_libraries(levsim_fuzz PUBLIC m)
+  foreach(t ${LEVSIM_FUZZ_TARGETS})
+    add_executable(fuzz_${t} fuzz/fuzz_${t}.c)
+    target_compile_options(fuzz_${t} PRIVATE ${LEVSIM_WARNINGS}
+                           ${LEVSIM_FUZZ_FLAGS} -fsanitize=fuzzer)
+    target_include_directories(fuzz_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    target_compile_definitions(fuzz_${t} PRIVATE LEVSIM_FUZZING=1
+      LEVSIM_FUZZ_MAPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/maps")
+    target_link_libraries(fuzz_${t} PRIVATE levsim_fuzz)
+    target_link_options(fuzz_${t} PRIVATE ${LEVSIM_FUZZ_FLAGS} -fsanitize=fuzzer)
+  endforeach()
+endif()
+
 # Figures (levsim plot, levsim report): PLplot's C API with its cairo
 # drivers, for the command only; the library does not link it.
 option(LEVSIM_PLOTS "Build the figures of levsim plot and report (needs PLplot)" ON)

@@ -31,10 +31,20 @@ const char *const *lev_builtin_cycle_name_list(void);
 
 #define CYCLE_DT_MAX_S 10.0
 #define CYCLE_SPEED_MAX_KMH 500.0
-#define CYCLE_SAMPLES_MAX 100000000.0 /* resampled length guard          */
+/* Resampled length guard.  Was 1e8: a two-row file ("0,0" and "99999999,0")
+ * then made the reader allocate and fill 1.6 GB, and `levsim run` ask for
+ * 1e8 steps of ~400 bytes (found by fuzzing, fuzz/crashes/cycle_csv/
+ * huge-resample-*).  1e7 samples is 116 days at 1 s, 11 days at 0.1 s. */
+#define CYCLE_SAMPLES_MAX 10000000.0
 #define CYCLE_DS_MIN_M 1e-3           /* below: step too short for a grade */
 #define CYCLE_NODE_EPS 1e-9           /* relative snap to a data node      */
 #define CYCLE_MAX_COLS 3              /* time, speed, one grade source     */
+/* The steepest grade lev_step_advance takes (it refuses |grade| >= 0.8 rad
+ * with LEV_E_INVALID).  The reader used to accept up to pi/2, so a cycle it
+ * had read was then refused by `levsim run` at "sample N" without a line
+ * (found with the bad-input catalogue, tests/catalogue/; the cycle fuzz
+ * target now checks that the default vehicle runs every cycle read). */
+#define CYCLE_GRADE_MAX_RAD 0.8
 
 static const char accepted_columns[] =
     "accepted columns: time_s (or t_s), exactly one of speed_kmh and "
@@ -462,12 +472,27 @@ static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
         double x = val[h->grade_col];
         const char *gname = h->name[h->grade_col];
         switch (h->grade_role) {
-        case COL_GRADE_PCT: g = atan(x / 100.0); break;
+        case COL_GRADE_PCT:
+            g = atan(x / 100.0);
+            if (!(fabs(g) < CYCLE_GRADE_MAX_RAD))
+                return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
+                                "grade %g %% is steeper than the model "
+                                "takes: at most %.4g %% (%g rad) either way",
+                                x, 100.0 * tan(CYCLE_GRADE_MAX_RAD),
+                                CYCLE_GRADE_MAX_RAD);
+            break;
         case COL_GRADE_RAD:
             if (fabs(x) >= 2.0 * atan(1.0))
                 return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
-                                "grade %g rad is not between -pi/2 and pi/2",
-                                x);
+                                "grade %g rad is not between -pi/2 and pi/2 "
+                                "(the model takes at most %g rad either way)",
+                                x, CYCLE_GRADE_MAX_RAD);
+            if (!(fabs(x) < CYCLE_GRADE_MAX_RAD))
+                return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
+                                "grade %g rad is steeper than the model "
+                                "takes: at most %g rad (%.4g %%) either way",
+                                x, CYCLE_GRADE_MAX_RAD,
+                                100.0 * tan(CYCLE_GRADE_MAX_RAD));
             g = x;
             break;
         default: g = x; break; /* elevation_m, converted later */
@@ -492,7 +517,8 @@ static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
  * ignored); samples before the first moving step take that step's grade, so
  * a vehicle standing at the start already sees the hill ahead; a trace that
  * never moves has grade 0. */
-static void elevation_to_grade(csv_data *d)
+static int elevation_to_grade(csv_data *d, const char *file,
+                              const char *col, lev_error *err)
 {
     double prev = 0.0;
     double z_prev = d->g[0];
@@ -503,6 +529,17 @@ static void elevation_to_grade(csv_data *d)
         double z = d->g[i];
         if (ds >= CYCLE_DS_MIN_M) {
             prev = atan((z - z_prev) / ds);
+            /* as for a grade column: no slope the model refuses */
+            if (!(fabs(prev) < CYCLE_GRADE_MAX_RAD))
+                return lev_fail(err, LEV_E_INVALID, file, d->line[i], col,
+                                "the elevation changes by %g m over the %g m "
+                                "driven since line %d: a slope of %.4g %%, "
+                                "steeper than the %.4g %% (%g rad) the model "
+                                "takes",
+                                z - z_prev, ds, d->line[i - 1],
+                                100.0 * (z - z_prev) / ds,
+                                100.0 * tan(CYCLE_GRADE_MAX_RAD),
+                                CYCLE_GRADE_MAX_RAD);
             if (!first)
                 first = i;
         }
@@ -516,6 +553,7 @@ static void elevation_to_grade(csv_data *d)
         for (size_t i = 0; i < d->n; i++)
             d->g[i] = 0.0;
     }
+    return LEV_OK;
 }
 
 /* Linear resampling of the raw samples (t_s[0] = 0) onto t = k * dt. */
@@ -594,19 +632,45 @@ static int parse_cycle(const char *text, const char *file, const char *name,
     }
 
     /* the cycle starts at 0 whatever the first time in the file */
-    double t0 = d.t_s[0];
+    double t0 = d.t_s[0], t_last = d.t_s[d.n - 1];
     for (size_t i = 0; i < d.n; i++)
         d.t_s[i] -= t0;
     double t_end = d.t_s[d.n - 1];
-    if (!isfinite(t_end) || t_end / dt_s > CYCLE_SAMPLES_MAX) {
+    if (!isfinite(t_end)) { /* was reported as "a inf s cycle" */
+        csv_data_free(&d);
+        return lev_fail(err, LEV_E_INVALID, file, 0, "time_s",
+                        "the times run from %g s to %g s: a span beyond the "
+                        "range of a double",
+                        t0, t_last);
+    }
+    if (t_end / dt_s > CYCLE_SAMPLES_MAX) {
         csv_data_free(&d);
         return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
                         "a %g s cycle at a %g s step needs more than %.0f "
                         "samples",
                         t_end, dt_s, CYCLE_SAMPLES_MAX);
     }
-    if (h.grade_role == COL_ELEVATION_M)
-        elevation_to_grade(&d);
+    /* The shift rounds: two times the file gives apart can become equal
+     * (rows at -9e7, 1e-9 and 2e-9 s), and resample() would then divide
+     * 0 by 0 and put a NaN speed into the cycle (found in review while
+     * writing the fuzz target, which now checks every speed: fuzz/crashes/
+     * cycle_csv/shift-equal-times-nan.csv). */
+    for (size_t i = 1; i < d.n; i++) {
+        if (!(d.t_s[i] > d.t_s[i - 1])) {
+            int line = d.line[i], prev = d.line[i - 1];
+            csv_data_free(&d);
+            return lev_fail(err, LEV_E_INVALID, file, line, h.name[h.time_col],
+                            "time is too close to that of line %d to be told "
+                            "apart once the cycle is shifted to start at 0 "
+                            "(the first time is %g s)",
+                            prev, t0);
+        }
+    }
+    if (h.grade_role == COL_ELEVATION_M &&
+        (rc = elevation_to_grade(&d, file, h.name[h.grade_col], err))) {
+        csv_data_free(&d);
+        return rc;
+    }
 
     double n_steps = floor(t_end / dt_s + 1e-9);
     size_t n = (size_t)n_steps + 1;

@@ -71,6 +71,10 @@ int lev_fail(lev_error *err, int status, const char *file, int line,
     return status;
 }
 
+/* Largest file read: 2 GiB.  The text is held in one buffer of at most
+ * LEV_READ_MAX + 1 bytes. */
+#define LEV_READ_MAX ((size_t)1 << 31)
+
 int lev_read_file(const char *path, char **text, size_t *len, lev_error *err)
 {
     *text = NULL;
@@ -88,37 +92,50 @@ int lev_read_file(const char *path, char **text, size_t *len, lev_error *err)
     }
     for (;;) {
         if (n + 1 >= cap) {
-            if (cap > ((size_t)1 << 31)) {
+            /* The old test (cap > 2^31 before doubling) let the buffer
+             * reach 4 GiB before it gave up; the limit is now exact. */
+            if (cap > LEV_READ_MAX) {
                 free(buf);
                 fclose(f);
-                return lev_fail(err, LEV_E_IO, path, 0, "", "file too large");
+                return lev_fail(err, LEV_E_IO, path, 0, "",
+                                "file too large: the limit is %zu MiB",
+                                LEV_READ_MAX >> 20);
             }
-            char *nb = realloc(buf, cap * 2);
+            size_t ncap = cap * 2 > LEV_READ_MAX + 1 ? LEV_READ_MAX + 1
+                                                     : cap * 2;
+            char *nb = realloc(buf, ncap);
             if (!nb) {
                 free(buf);
                 fclose(f);
                 return lev_fail(err, LEV_E_NOMEM, path, 0, "", "out of memory");
             }
             buf = nb;
-            cap *= 2;
+            cap = ncap;
         }
         size_t got = fread(buf + n, 1, cap - 1 - n, f);
+        /* A text file holds no NUL byte: stop at the first one rather than
+         * read on.  Before, a path naming a device that never ends
+         * (map_file = "/dev/zero", --cycle /dev/zero) made the reader fill
+         * 4 GiB before giving up (tests/catalogue: "device"). */
+        if (got && memchr(buf + n, '\0', got)) {
+            free(buf);
+            fclose(f);
+            return lev_fail(err, LEV_E_PARSE, path, 0, "",
+                            "file contains a NUL byte: not a text file");
+        }
         n += got;
         if (got == 0)
             break;
     }
-    int bad = ferror(f);
+    /* fread sets errno on a failed read (a folder: EISDIR); say why */
+    int bad = ferror(f), why = errno;
     fclose(f);
     if (bad) {
         free(buf);
-        return lev_fail(err, LEV_E_IO, path, 0, "", "read error");
+        return lev_fail(err, LEV_E_IO, path, 0, "", "cannot read: %s",
+                        strerror(why));
     }
     buf[n] = '\0';
-    if (memchr(buf, '\0', n)) {
-        free(buf);
-        return lev_fail(err, LEV_E_PARSE, path, 0, "",
-                        "file contains a NUL byte: not a text file");
-    }
     *text = buf;
     if (len)
         *len = n;

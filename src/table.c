@@ -71,6 +71,11 @@ int lev_table2_check(const lev_table2 *t, const char *name, lev_error *err)
 
 double lev_table1_eval(const lev_table1 *t, double x, int *outside)
 {
+    if (t->n < 1) { /* an empty table: x[n - 1] would be read out of bounds */
+        if (outside)
+            *outside = 1;
+        return 0.0;
+    }
     int out = x < t->x[0] || x > t->x[t->n - 1];
     if (outside)
         *outside = out;
@@ -85,18 +90,28 @@ double lev_table1_eval(const lev_table1 *t, double x, int *outside)
 
 double lev_table2_eval(const lev_table2 *t, double x, double y, int *outside)
 {
+    if (t->nx < 1 || t->ny < 1) { /* an empty map (see lev_table1_eval) */
+        if (outside)
+            *outside = 1;
+        return 0.0;
+    }
     int out = x < t->x[0] || x > t->x[t->nx - 1] || y < t->y[0] ||
               y > t->y[t->ny - 1];
     if (outside)
         *outside = out;
     double xc = fmin(fmax(x, t->x[0]), t->x[t->nx - 1]);
     double yc = fmin(fmax(y, t->y[0]), t->y[t->ny - 1]);
-    int i = lev_axis_index(t->x, t->nx, xc);
-    int j = lev_axis_index(t->y, t->ny, yc);
-    double fx = (xc - t->x[i]) / (t->x[i + 1] - t->x[i]);
-    double fy = (yc - t->y[j]) / (t->y[j + 1] - t->y[j]);
-    const double *r0 = t->z + i * t->ny, *r1 = r0 + t->ny;
-    double a = r0[j] + fy * (r0[j + 1] - r0[j]);
-    double b = r1[j] + fy * (r1[j + 1] - r1[j]);
+    /* A one-node axis (lev_table2_parse_csv accepts a single row or
+     * column) is a constant along it: interpolating there read the node
+     * after the last and could divide 0 by 0. */
+    int i = t->nx > 1 ? lev_axis_index(t->x, t->nx, xc) : 0;
+    int j = t->ny > 1 ? lev_axis_index(t->y, t->ny, yc) : 0;
+    double fx = t->nx > 1 ? (xc - t->x[i]) / (t->x[i + 1] - t->x[i]) : 0.0;
+    double fy = t->ny > 1 ? (yc - t->y[j]) / (t->y[j + 1] - t->y[j]) : 0.0;
+    const double *r0 = t->z + i * t->ny;
+    const double *r1 = t->nx > 1 ? r0 + t->ny : r0;
+    int j1 = t->ny > 1 ? j + 1 : j;
+    double a = r0[j] + fy * (r0[j1] - r0[j]);
+    double b = r1[j] + fy * (r1[j1] - r1[j]);
     return a + fx * (b - a);
 }

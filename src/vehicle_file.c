@@ -513,7 +513,7 @@ static int unknown_section(ctx *c, int line, const char *name)
     return fail_at(c, LEV_E_UNKNOWN, line, "",
                    "unknown section [%s] (sections: [vehicle], "
                    "[environment], [driveline], [gearbox], [motor], "
-                   "[inverter], [aux], [battery])",
+                   "[inverter], [aux], [battery], [model])",
                    name);
 }
 
@@ -570,8 +570,12 @@ static int end_statement(ctx *c, const char *field, const char *after)
     size_t n = 0;
     while (s[n] && s[n] != '\n' && s[n] != '\r' && n < 40)
         n++;
+    /* "mass_kg = 898,5": say what the ',5' most likely is */
+    int comma = s[0] == ',' && isdigit((unsigned char)s[1]) &&
+                c->val.kind == V_NUM && strcmp(after, "the value") == 0;
     return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                   "unexpected text after %s: '%.*s'", after, (int)n, s);
+                   "unexpected text after %s: '%.*s'%s", after, (int)n, s,
+                   comma ? " (a decimal comma? write decimals with '.')" : "");
 }
 
 /* Inside arrays: blanks, comments and line ends. */
@@ -1191,6 +1195,18 @@ static int apply(ctx *c, int key, int line)
             return failk(c, LEV_E_PARSE, line, key, "expected a string, got %s",
                          kind_text(v, buf, sizeof buf));
     } else {
+        /* A number, string or word given for a table key used to fall
+         * through to the elements of whatever array was read last: with
+         * "eff_ratio = [0.5, 0.9]" then "eff = 0.97", gearbox.eff silently
+         * became [0.5, 0.9] (tests/catalogue: "scalar for an array"). */
+        int want = k->type == T_ARR2 ? V_ARR2 : V_ARR1;
+        if (v->kind != want)
+            return failk(c, LEV_E_PARSE, line, key,
+                         "expected %s, got %s%s", type_name(k->type),
+                         kind_text(v, buf, sizeof buf),
+                         v->kind == V_NUM && k->type == T_ARR1
+                             ? " (a table of one value is written [x])"
+                             : "");
         int cols = k->type == T_ARR2 ? v->cols : 0;
         int n = k->type == T_ARR2 ? v->rows * v->cols : v->n;
         int bad = 0;
@@ -2297,9 +2313,19 @@ static int csv2_parse(const char *text, const char *file, lev_table2 *t,
             while (q < le && *q != ',')
                 q++;
             if (q >= le) {
+                /* name the likely cause, as the cycle reader does */
+                const char *sep =
+                    memchr(ls, ';', (size_t)(le - ls)) ? "semicolon"
+                    : memchr(ls, '\t', (size_t)(le - ls)) ? "tab"
+                                                          : NULL;
                 st = lev_fail(err, LEV_E_PARSE, file, line, "",
                               "header row needs a label then the y axis: "
-                              "label,y1,y2,...");
+                              "label,y1,y2,...%s%s%s",
+                              sep ? " (this looks like a " : "",
+                              sep ? sep : "",
+                              sep ? "-separated file: separate fields with "
+                                    "',' and write decimals with '.')"
+                                  : "");
                 break;
             }
             while (q < le && !st) {
