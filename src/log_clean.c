@@ -615,6 +615,20 @@ int lev_log_to_cycle(const lev_log *log, double dt_s,
                             "out of memory");
         }
         memcpy(out->grade_rad, grade_rad, log->n * sizeof *out->grade_rad);
+        /* the model takes slopes within +-0.8 rad (80 %): a steeper one
+         * from the altitude is noise, said with its row, never clamped */
+        for (size_t i = 0; i < log->n; i++) {
+            double g = grade_rad[i];
+            if (!(g > -0.8 && g < 0.8)) {
+                lev_cycle_free(out);
+                return lev_fail(err, LEV_E_INVALID, log->file, log->line[i],
+                                log->column[LEV_LOG_ALT][0] ? log->column[LEV_LOG_ALT] : "grade",
+                                "grade %g rad from the altitude is beyond the "
+                                "model's +-0.8 rad (80 %%): the altitude is too "
+                                "noisy there; use a longer grade window or no "
+                                "grade", g);
+            }
+        }
     }
     snprintf(out->name, sizeof out->name, "%s", log->name);
     return LEV_OK;
