@@ -364,6 +364,26 @@ int cmd_log(int argc, char **argv)
                 break;
         }
         const double *v = nchain ? filt[s] : p->q[LEV_LOG_SPEED];
+        if (out) {
+            /* the cycle written must be one levsim run reads: the checks
+             * of lev_log_to_cycle (speed and grade, with the row), and the
+             * same speed limit on the filtered speed */
+            lev_cycle chk;
+            st = lev_log_to_cycle(p, dt, grade ? grade[s] : NULL, &chk, &err);
+            lev_cycle_free(&chk);
+            for (size_t i = 0; !st && i < p->n; i++)
+                if (!(v[i] <= LEV_CYCLE_SPEED_MAX_MPS)) {
+                    snprintf(err.message, sizeof err.message,
+                             "%s:%d: speed: filtered speed %g km/h is above "
+                             "the %g km/h a drive cycle may ask for",
+                             p->file, p->line[i], v[i] * 3.6,
+                             LEV_CYCLE_SPEED_MAX_MPS * 3.6);
+                    snprintf(err.file, sizeof err.file, "%s", p->file);
+                    st = LEV_E_INVALID;
+                }
+            if (st)
+                break;
+        }
         for (size_t i = 1; i < p->n; i++)
             dist_cycle += v[i] * dt;
         samples += p->n;

@@ -137,10 +137,6 @@ static inline void fuzz_check_summary(const lev_summary *s, const char *what)
         s->depleted_time_s};
     for (size_t k = 0; k < sizeof v / sizeof *v; k++) {
         if (!isfinite(v[k])) {
-            /* open: run.c divides by a distance that can be subnormal */
-            if (k == 25 /* battery_Wh_per_km */ && s->distance_m < 1e-250 &&
-                fuzz_tolerate("run-wh-per-km-overflow"))
-                continue;
             char buf[96];
             snprintf(buf, sizeof buf, "%s: summary quantity %zu is %g", what,
                      k, v[k]);

@@ -32,14 +32,8 @@ static void check_stats(const lev_cycle *c)
                         s.accel_share, s.decel_share, s.cruise_share,
                         s.stops_per_km, s.rpa_mps2, s.pke_mps2,
                         s.va_pos_p95_m2ps3};
-    for (size_t k = 0; k < sizeof v / sizeof *v; k++) {
-        /* open: cycle_stats.c divides by distance / 1000, which can be 0
-         * for a subnormal distance (fuzz/open/cycle_csv/) */
-        if (k == 13 /* stops_per_km */ && s.distance_m < 1e-250 &&
-            fuzz_tolerate("stats-per-km-subnormal-distance"))
-            continue;
+    for (size_t k = 0; k < sizeof v / sizeof *v; k++)
         FUZZ_ASSERT(isfinite(v[k]), "cycle statistic not finite");
-    }
     FUZZ_ASSERT(s.microtrips <= c->n, "more micro-trips than samples");
 
     enum { NV = 30, NA = 24 };

@@ -30,7 +30,7 @@ const char *const *lev_builtin_cycle_name_list(void);
 /* ------------------------------------------------------------------ */
 
 #define CYCLE_DT_MAX_S 10.0
-#define CYCLE_SPEED_MAX_KMH 500.0
+#define CYCLE_SPEED_MAX_KMH (LEV_CYCLE_SPEED_MAX_MPS * 3.6)
 /* Resampled length guard.  Was 1e8: a two-row file ("0,0" and "99999999,0")
  * then made the reader allocate and fill 1.6 GB, and `levsim run` ask for
  * 1e8 steps of ~400 bytes (found by fuzzing, fuzz/crashes/cycle_csv/

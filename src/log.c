@@ -478,6 +478,9 @@ static int next_line(const char **pos, int *number, span *out)
     return 0;
 }
 
+/* Largest magnitude of any logged quantity in SI units. */
+#define LOG_VALUE_MAX_SI 1e12
+
 static int parse_field(span f, double *out, const char *file, int line,
                        const char *col, lev_error *err)
 {
@@ -697,7 +700,19 @@ static int parse_rows(reader *r, const char **pos, int *number, span *f,
                                  r->err);
             if (rc)
                 return rc;
-            log->q[q][log->n] = to_si(r->unit[q], x);
+            double si = to_si(r->unit[q], x);
+            /* no quantity of a road log comes near 1e12 in SI units (3e4
+             * years, 3.6e12 km/h, a TW); beyond it sums and products such
+             * as the distance overflow (found by fuzzing: a speed of
+             * .91e308 km/h made the distance infinite) */
+            if (!(fabs(si) <= LOG_VALUE_MAX_SI))
+                return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
+                                r->names[c],
+                                "%g is beyond what a road log holds (more "
+                                "than %g in SI units): check the field and "
+                                "its unit",
+                                x, LOG_VALUE_MAX_SI);
+            log->q[q][log->n] = si;
         }
         log->line[log->n] = *number;
         log->n++;

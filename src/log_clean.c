@@ -605,6 +605,16 @@ int lev_log_to_cycle(const lev_log *log, double dt_s,
                             log->column[LEV_LOG_SPEED],
                             "negative speed %g m/s: clean the log first", v);
         }
+        /* cleaning flags an implausible speed but keeps it (it may be the
+         * unit that is wrong); a cycle cannot take it */
+        if (!(v <= LEV_CYCLE_SPEED_MAX_MPS)) {
+            lev_cycle_free(out);
+            return lev_fail(err, LEV_E_INVALID, log->file, log->line[i],
+                            log->column[LEV_LOG_SPEED],
+                            "speed %g km/h is above the %g km/h a drive cycle "
+                            "may ask for: check the speed column's unit",
+                            v * 3.6, LEV_CYCLE_SPEED_MAX_MPS * 3.6);
+        }
         out->speed_mps[i] = v;
     }
     if (grade_rad) {

@@ -396,6 +396,11 @@ typedef struct lev_step {
     unsigned flags;
 } lev_step;
 
+/* The fastest speed a drive cycle may ask for (500 km/h, in m/s): the cycle
+ * readers refuse anything above it with its line, so that a cycle they
+ * accept is one lev_step_advance takes (it refuses 1000 m/s and more). */
+#define LEV_CYCLE_SPEED_MAX_MPS (500.0 / 3.6)
+
 /* Advances one step of dt_s towards the cycle speed v_target_mps on a road
  * of slope grade_rad.  The first call after lev_state_init sets the initial
  * operating point: acceleration 0 and no time passing (SOC and the derate

@@ -294,7 +294,10 @@ int lev_log_grade(const lev_log *log, size_t seg, double window_m,
                   double *grade_rad, lev_error *err);
 
 /* Speed of a regular log (from lev_log_resample, dt_s its step) as a drive
- * cycle; grade_rad (NULL: none) is copied as the cycle's grade. */
+ * cycle; grade_rad (NULL: none) is copied as the cycle's grade.  A negative
+ * speed, a speed above LEV_CYCLE_SPEED_MAX_MPS (cleaning flags those above
+ * its speed_max_mps but keeps them) or a grade beyond +-0.8 rad is
+ * LEV_E_INVALID with the row. */
 int lev_log_to_cycle(const lev_log *log, double dt_s,
                      const double *grade_rad, lev_cycle *out, lev_error *err);
 
