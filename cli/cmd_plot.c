@@ -4,6 +4,7 @@
 #include "cli.h"
 #include "plot.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -40,7 +41,13 @@ static const char PLOT_OPTIONS[] =
     "  --zoom T0:T1         (filter figures) the close-up, s of log time;\n"
     "                       default the 120 s where the filters change most\n"
     "  --set KEY=VALUE      override a vehicle value (repeatable)\n"
-    "  --soc0 X             initial state of charge; default 1\n"
+    "  --param KEY=VALUES   (sensitivity) a grid parameter as levsim sweep takes\n"
+    "                       it (once or twice: panels, then lines); default the\n"
+    "                       thesis's vehicle.rolling_coef=0.002,0.004,0.006,0.008\n"
+    "                       and aux.power_W=130,200,250,300\n"
+    "  --soc0 X             initial state of charge; default 1 (validation,\n"
+    "                       sensitivity: the log's first SOC, as levsim\n"
+    "                       validate)\n"
     "  --dt S               simulation step, s; default 1\n"
     "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
     "  --band-s T           trace tolerance band in time, s; default 1\n"
@@ -56,7 +63,8 @@ static const char PLOT_OPTIONS[] =
     "without GPS); 3 the battery reached its SOC floor (the figure covers the\n"
     "run up to there); 4 output error.\n";
 
-static const char *const SOURCE_NAME[] = {"run", "range test", "cycle", "log"};
+static const char *const SOURCE_NAME[] = {"run", "range test", "cycle", "log",
+                                          "validated trip"};
 
 /* The help text with the list of kinds (built once). */
 static const char *plot_help(void)
@@ -110,32 +118,50 @@ int cmd_plot(int argc, char **argv)
     const char *out = NULL, *format_s = NULL, *size_s = NULL, *data = NULL,
                *zoom_s = NULL;
     int quiet = 0, wmtc = 0, strict = 0;
-    static cli_list sets, columns, filters;
-    sets.n = columns.n = filters.n = 0;
+    static cli_list sets, columns, filters, params;
+    sets.n = columns.n = filters.n = params.n = 0;
+    double soc0 = NAN;
     double band_kmh = 2.0, band_s = 1.0, max_cycles = 10000, excursion = 0.0;
     const cli_option options[] = {
         {"--out", CLI_STRING, &out},          {"--format", CLI_STRING, &format_s},
         {"--size", CLI_STRING, &size_s},      {"--data", CLI_STRING, &data},
         {"--vehicle", CLI_STRING, &job.vehicle}, {"--cycle", CLI_STRING, &job.cycle},
-        {"--set", CLI_LIST, &sets},           {"--soc0", CLI_NUMBER, &job.run_opts.soc0},
+        {"--set", CLI_LIST, &sets},           {"--soc0", CLI_NUMBER, &soc0},
         {"--dt", CLI_NUMBER, &job.dt_s},      {"--band-kmh", CLI_NUMBER, &band_kmh},
         {"--band-s", CLI_NUMBER, &band_s},    {"--max-cycles", CLI_NUMBER, &max_cycles},
         {"--excursion-s", CLI_NUMBER, &excursion}, {"--wmtc", CLI_FLAG, &wmtc},
         {"--strict", CLI_FLAG, &strict},      {"--quiet", CLI_FLAG, &quiet},
         {"--log", CLI_STRING, &job.log_path}, {"--mapping", CLI_STRING, &job.mapping},
         {"--column", CLI_LIST, &columns},     {"--filter", CLI_LIST, &filters},
-        {"--zoom", CLI_STRING, &zoom_s},      {NULL, 0, NULL}};
+        {"--zoom", CLI_STRING, &zoom_s},      {"--param", CLI_LIST, &params},
+        {NULL, 0, NULL}};
     int p = cli_parse_options("plot", argc - 1, argv + 1, options, plot_help());
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
     if (plot_log_options("plot", &job, &columns, &filters, zoom_s))
         return EXIT_USAGE;
-    if (kind->source == PLOT_SRC_LOG && !job.log_path) {
-        fprintf(stderr, "levsim plot %s: the figure draws a road-test log: give "
+    if ((kind->source == PLOT_SRC_LOG || kind->source == PLOT_SRC_TRIP) &&
+        !job.log_path) {
+        fprintf(stderr, "levsim plot %s: the figure %s a road-test log: give "
                 "--log FILE (and --mapping FILE when its columns do not have "
-                "levsim's standard names)\n", kind->name);
+                "levsim's standard names)\n", kind->name,
+                kind->source == PLOT_SRC_LOG ? "draws" : "simulates and compares");
         return EXIT_USAGE;
     }
+    if (params.n && strcmp(kind->name, "sensitivity") != 0) {
+        fprintf(stderr, "levsim plot %s: --param is for the sensitivity figure\n",
+                kind->name);
+        return EXIT_USAGE;
+    }
+    if (!isnan(soc0)) {
+        if (!(soc0 > 0.0 && soc0 <= 1.0)) {
+            fprintf(stderr, "levsim plot: --soc0 must be in (0, 1]\n");
+            return EXIT_USAGE;
+        }
+        job.run_opts.soc0 = soc0;
+        job.trip_soc0 = soc0;
+    }
+    job.trip_mode = kind->source == PLOT_SRC_TRIP;
     job.sets = sets.item;
     job.nsets = sets.n;
     job.run_opts.band_speed_mps = band_kmh / 3.6;
@@ -188,6 +214,10 @@ int cmd_plot(int argc, char **argv)
         rc = plot_job_run(&job, "plot");
     if (!rc && kind->source == PLOT_SRC_RANGE)
         rc = plot_job_range(&job, "plot");
+    if (!rc && kind->source == PLOT_SRC_TRIP)
+        rc = plot_job_trip(&job, "plot");
+    if (!rc && kind->source == PLOT_SRC_TRIP && !strcmp(kind->name, "sensitivity"))
+        rc = plot_job_sensitivity(&job, "plot", &params);
     if (rc) {
         plot_job_free(&job);
         return rc;

@@ -32,8 +32,10 @@ static const char REPORT_HELP[] =
     "With --log FILE the cycle is the road-test log's speed, read and cleaned\n"
     "as levsim log does, resampled to --dt and filtered (--filter, default the\n"
     "thesis's sg:7:3); the report adds the log's figures (GPS vs sensor speed,\n"
-    "the filter comparisons), its cleaning and GPS numbers in index.html and\n"
-    "the cycle the vehicle ran (log_cycle.csv, as levsim log --out writes it).\n"
+    "the filter comparisons), the trip simulated from its own SOC against the\n"
+    "measured one and the thesis's K_r x aux sensitivity grid (as levsim\n"
+    "validate runs it), its cleaning and GPS numbers in index.html and the\n"
+    "cycle the vehicle ran (log_cycle.csv, as levsim log --out writes it).\n"
     "\n"
     "options:\n"
     "  --out DIR            the folder (created, with its parents, if missing)\n"
@@ -379,7 +381,9 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
         html_text(f, chain);
         fputs("</code>: <a href=\"log_cycle.csv\">log_cycle.csv</a>, as <code>levsim "
               "log --out</code> writes it. The run starts at the initial SOC above, "
-              "not at the log's.</p>\n", f);
+              "not at the log's; the validation and sensitivity figures simulate "
+              "the trip as <code>levsim validate</code> does, from the log's own "
+              "initial SOC and with the road grade from its altitude.</p>\n", f);
     }
 
     fputs("<h2 id=\"summary\">Summary</h2>\n", f);
@@ -457,11 +461,9 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
     if (!j->have_log)
         fputs("<p>With <code>--log FILE</code> the report runs the vehicle on a "
               "road-test log and adds its figures (GPS vs sensor speed, the "
-              "filter comparisons; thesis figures 4.1&ndash;4.3).</p>\n", f);
-    fputs("<p>Not in this report yet: the validation figures of the thesis "
-          "(simulated vs measured SOC with the regression line, the sensitivity "
-          "grid; figures 4.5&ndash;4.9).</p>\n"
-          "</body>\n</html>\n", f);
+              "filter comparisons, simulated vs measured SOC and the sensitivity "
+              "grid; thesis figures 4.1&ndash;4.3 and 4.5&ndash;4.9).</p>\n", f);
+    fputs("</body>\n</html>\n", f);
     return cli_out_close(&o);
 }
 
@@ -562,6 +564,11 @@ int cmd_report(int argc, char **argv)
         rc = plot_job_run(&job, "report");
     if (!rc && !no_range)
         rc = plot_job_range(&job, "report");
+    /* the log's trip validated from its own initial SOC, and the thesis's
+     * sensitivity grid on it: a trip that cannot be validated leaves those
+     * figures undrawn, with the reason (the rest of the report stands) */
+    if (!rc && job.have_log && plot_job_trip(&job, "report") == EXIT_OK_)
+        rc = plot_job_sensitivity(&job, "report", NULL);
     if (rc) {
         plot_job_free(&job);
         return rc;
@@ -587,7 +594,8 @@ int cmd_report(int argc, char **argv)
     size_t nfigs = 0, drawn = 0;
     for (size_t k = 0; k < nk && rc == EXIT_OK_; k++) {
         if ((kinds[k].source == PLOT_SRC_RANGE && no_range) ||
-            (kinds[k].source == PLOT_SRC_LOG && !job.have_log))
+            ((kinds[k].source == PLOT_SRC_LOG || kinds[k].source == PLOT_SRC_TRIP) &&
+             !job.have_log))
             continue;
         fig_result *r = &figs[nfigs++];
         r->kind = &kinds[k];

@@ -8,6 +8,7 @@
 #include "levsim/levsim.h"
 #include "levsim/log.h"
 #include "levsim/procedure.h"
+#include "levsim/validate.h"
 
 #include <stddef.h>
 #include <stdio.h>
@@ -29,8 +30,28 @@ enum {
     PLOT_SRC_RUN = 0,   /* one run of the vehicle on the cycle               */
     PLOT_SRC_RANGE = 1, /* the range test of the vehicle on the cycle        */
     PLOT_SRC_CYCLE = 2, /* the cycle alone                                   */
-    PLOT_SRC_LOG = 3    /* a road-test log (--log FILE)                      */
+    PLOT_SRC_LOG = 3,   /* a road-test log (--log FILE)                      */
+    PLOT_SRC_TRIP = 4   /* a logged trip simulated and compared with what was
+                           measured, as levsim validate does (--log FILE)    */
 };
+
+/* The sensitivity figure's grid: every combination of one or two vehicle
+ * parameters (the thesis's K_r x aux) simulated on the trip. */
+#define PLOT_SENS_PANELS_MAX 6  /* values of the first parameter: panels   */
+#define PLOT_SENS_LINES_MAX 4   /* values of the second: lines per panel   */
+typedef struct plot_sens {
+    int na, nb;                         /* nb = 1 with one parameter        */
+    char key_a[96], key_b[96];          /* "" for b with one parameter      */
+    double a[PLOT_SENS_PANELS_MAX], b[PLOT_SENS_LINES_MAX];
+    size_t n;                           /* samples of the trip             */
+    double *soc;                        /* combination k = ia * nb + ib:
+                                           soc[k * n + i], fraction        */
+    double final_error[PLOT_SENS_PANELS_MAX * PLOT_SENS_LINES_MAX];
+    double rms_error[PLOT_SENS_PANELS_MAX * PLOT_SENS_LINES_MAX];
+    double reg_rms_error[PLOT_SENS_PANELS_MAX * PLOT_SENS_LINES_MAX];
+    int best;                           /* smallest RMS against the
+                                           measured SOC's regression       */
+} plot_sens;
 
 /* Everything a figure may need; what its source does not need may be NULL. */
 typedef struct plot_input {
@@ -52,6 +73,13 @@ typedef struct plot_input {
     const char *gps_why;
     double zoom_t0, zoom_t1;        /* filter figures' close-up, log time;
                                        NAN: chosen from the data           */
+    /* PLOT_SRC_TRIP (plot_validate.c): the trip, its validation and the
+     * validation's steps (trip->cycle.n of them) */
+    const lev_trip *trip;
+    const lev_validation *val;
+    const lev_step *trip_steps;
+    const char *trip_why;           /* why there is no trip, or NULL        */
+    const plot_sens *sens;          /* the sensitivity grid, or NULL       */
 } plot_input;
 
 /* Drawing state of one figure (plot.c). */
@@ -242,6 +270,18 @@ void plot_draw_gps(plot_ctx *c, const plot_input *in);
 void plot_draw_filter_ma_hampel(plot_ctx *c, const plot_input *in);
 void plot_draw_filter_sg(plot_ctx *c, const plot_input *in);
 
+/* ---- the validation figures (plot_validate.c) -------------------------- */
+
+/* A logged trip simulated from its initial SOC against what was measured:
+ * speed, power, SOC with the measured SOC's regression (thesis figures 4.5,
+ * 4.6), battery power and energy when the log has current and voltage; and
+ * the sensitivity of the simulated SOC to a grid of two parameters (4.7 to
+ * 4.9). */
+int plot_check_validation(const plot_input *in, char *why, size_t nwhy);
+int plot_check_sensitivity(const plot_input *in, char *why, size_t nwhy);
+void plot_draw_validation(plot_ctx *c, const plot_input *in);
+void plot_draw_sensitivity(plot_ctx *c, const plot_input *in);
+
 /* ---- the simulation behind the figures (plot_job.c) --------------------- */
 
 #define PLOT_FILTERS_MAX 16
@@ -288,6 +328,19 @@ typedef struct plot_job {
     double *gps_mps;                    /* per row of log_clean, or NULL   */
     lev_gps_report gps;
     char gps_why[1024];
+    /* a trip to validate (PLOT_SRC_TRIP): options */
+    int trip_mode;                      /* 1: plot_job_load prepares only the
+                                           vehicle; plot_job_trip the trip */
+    double trip_soc0;                   /* NAN: from the log (as levsim
+                                           validate's auto)                */
+    /* results */
+    int have_trip;
+    lev_trip trip;
+    lev_validation val;
+    lev_step *trip_steps;
+    char trip_why[1024];                /* why the trip failed, or ""      */
+    int have_sens;
+    plot_sens sens;
 } plot_job;
 
 void plot_job_init(plot_job *j);
@@ -304,6 +357,21 @@ int plot_job_run(plot_job *j, const char *cmd);
 
 /* Runs the range test.  Returns EXIT_OK_ or EXIT_INPUT after printing. */
 int plot_job_range(plot_job *j, const char *cmd);
+
+/* Prepares the log as levsim validate does (lev_trip_load with the job's
+ * mapping, columns and filters; grade from the altitude) and validates it
+ * (its steps in trip_steps).  Returns EXIT_OK_, or EXIT_INPUT after
+ * printing with trip_why saying why. */
+int plot_job_trip(plot_job *j, const char *cmd);
+
+/* Simulates the trip for every combination of the grid parameters
+ * (--param specs as levsim sweep reads them; none: the thesis's grid of
+ * vehicle.rolling_coef and aux.power_W).  Needs plot_job_trip first and a
+ * measured SOC (else nothing is run: the figure's check says why).  One or
+ * two parameters, at most PLOT_SENS_PANELS_MAX and PLOT_SENS_LINES_MAX
+ * values.  Returns EXIT_OK_, EXIT_USAGE for a bad --param, EXIT_INPUT. */
+int plot_job_sensitivity(plot_job *j, const char *cmd,
+                         const struct cli_list *params);
 
 /* The figures' view of the results. */
 void plot_job_input(const plot_job *j, plot_input *in);

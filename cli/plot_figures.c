@@ -775,6 +775,13 @@ static const plot_kind KINDS[] = {
      plot_draw_filter_ma_hampel},
     {"filter-sg", "the log's sensor speed: original vs Savitzky-Golay of order 5 and 3 (window 7)",
      "figure 4.3", PLOT_SRC_LOG, 1200, 1100, plot_check_filter_sg, plot_draw_filter_sg},
+    /* the logged trip simulated and compared (plot_validate.c) */
+    {"validation", "a logged trip simulated vs measured: speed, power, SOC with the measured SOC's regression (battery energy with current and voltage)",
+     "figures 4.5, 4.6", PLOT_SRC_TRIP, 1200, 1200, plot_check_validation,
+     plot_draw_validation},
+    {"sensitivity", "simulated vs measured SOC of a logged trip over a grid of two parameters (default K_r x aux)",
+     "figures 4.7-4.9", PLOT_SRC_TRIP, 1200, 1400, plot_check_sensitivity,
+     plot_draw_sensitivity},
 };
 
 const plot_kind *plot_kinds(size_t *count)

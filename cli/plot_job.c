@@ -15,6 +15,7 @@ void plot_job_init(plot_job *j)
     memset(j, 0, sizeof *j);
     j->dt_s = 1.0;
     j->zoom_t0 = j->zoom_t1 = NAN;
+    j->trip_soc0 = NAN;
     lev_run_options_default(&j->run_opts);
     lev_range_options_default(&j->range_opts);
 }
@@ -107,7 +108,9 @@ int plot_job_load(plot_job *j, const char *cmd, int need_vehicle)
     lev_error err;
     lev_error_clear(&err);
     int st;
-    if (j->log_path) {
+    if (j->trip_mode) {
+        /* the trip is read by plot_job_trip, with the vehicle at hand */
+    } else if (j->log_path) {
         int rc = load_log(j, cmd);
         if (rc)
             return rc;
@@ -161,6 +164,179 @@ int plot_job_range(plot_job *j, const char *cmd)
     return EXIT_OK_;
 }
 
+/* A trip failure: printed, and kept for the figures that need the trip. */
+static int fail_trip(plot_job *j, const char *cmd, int st, const lev_error *err)
+{
+    const char *m = err->message[0] ? err->message : lev_status_name(st);
+    if (err->file[0] == '\0' && !strstr(m, j->log_path))
+        snprintf(j->trip_why, sizeof j->trip_why, "%.300s: %.700s", j->log_path, m);
+    else
+        snprintf(j->trip_why, sizeof j->trip_why, "%s", m);
+    fprintf(stderr, "levsim %s: %s\n", cmd, j->trip_why);
+    return EXIT_INPUT;
+}
+
+int plot_job_trip(plot_job *j, const char *cmd)
+{
+    lev_error err;
+    lev_error_clear(&err);
+    lev_log_mapping map;
+    lev_trip_options to;
+    lev_trip_options_default(&to);
+    to.dt_s = j->dt_s;
+    if (j->nlog_filter > LEV_TRIP_FILTERS_MAX) {
+        snprintf(err.message, sizeof err.message, "at most %d filters for a "
+                 "validated trip", LEV_TRIP_FILTERS_MAX);
+        return fail_trip(j, cmd, LEV_E_INVALID, &err);
+    }
+    if (j->nlog_filter > 0) {
+        to.nfilter = j->nlog_filter;
+        memcpy(to.filter, j->log_filter, (size_t)j->nlog_filter * sizeof *to.filter);
+    }
+    int st = cli_log_mapping(j->mapping, j->columns, &map, &err);
+    if (!st)
+        st = lev_trip_load(j->log_path, &map, &to, &j->trip, &err);
+    if (st)
+        return fail_trip(j, cmd, st, &err);
+    j->trip_steps = calloc(j->trip.cycle.n ? j->trip.cycle.n : 1,
+                           sizeof *j->trip_steps);
+    if (!j->trip_steps)
+        return fail_trip(j, cmd, LEV_E_NOMEM, &err);
+    lev_validate_options vo;
+    lev_validate_options_default(&vo);
+    vo.run.band_speed_mps = j->run_opts.band_speed_mps;
+    vo.run.band_time_s = j->run_opts.band_time_s;
+    if (isfinite(j->trip_soc0)) {
+        vo.soc0_source = LEV_SOC0_GIVEN;
+        vo.soc0 = j->trip_soc0;
+    }
+    st = lev_validate(j->model, &j->trip, &vo, j->trip_steps, &j->val, &err);
+    if (st)
+        return fail_trip(j, cmd, st, &err);
+    j->have_trip = 1;
+    return EXIT_OK_;
+}
+
+/* The combination's SOC errors against the measured SOC and against its
+ * regression line, over the samples. */
+static void sens_errors(const lev_trip *t, const lev_validation *v,
+                        const double *soc, double *rms, double *reg_rms)
+{
+    double s = 0.0, r = 0.0;
+    size_t n = t->cycle.n;
+    for (size_t i = 0; i < n; i++) {
+        double ti = (double)i * t->cycle.dt_s;
+        double d = soc[i] - t->soc[i];
+        double e = soc[i] - (v->soc_reg_intercept + v->soc_reg_slope_per_s * ti);
+        s += d * d;
+        r += e * e;
+    }
+    *rms = n ? sqrt(s / (double)n) : NAN;
+    *reg_rms = n ? sqrt(r / (double)n) : NAN;
+}
+
+int plot_job_sensitivity(plot_job *j, const char *cmd,
+                         const struct cli_list *params)
+{
+    lev_error err;
+    lev_error_clear(&err);
+    static lev_param_set ps;
+    memset(&ps, 0, sizeof ps);
+    if (params && params->n) {
+        for (int i = 0; i < params->n; i++)
+            if (lev_param_add_grid(&ps, params->item[i], &j->veh, "--param", &err)) {
+                fprintf(stderr, "levsim %s: %s\n", cmd, err.message);
+                return EXIT_USAGE;
+            }
+    } else {
+        const char *grid[] = {"vehicle.rolling_coef=0.002,0.004,0.006,0.008",
+                              "aux.power_W=130,200,250,300"};
+        for (int k = 0; k < 2; k++)
+            if (lev_param_add_grid(&ps, grid[k], &j->veh, "the thesis's grid", &err)) {
+                fprintf(stderr, "levsim %s: %s\n", cmd, err.message);
+                return EXIT_INPUT;
+            }
+    }
+    if (ps.n > 2) {
+        fprintf(stderr, "levsim %s: --param: the sensitivity figure takes one or "
+                "two parameters (%d given): one panel per value of the first, "
+                "one line per value of the second; levsim sweep takes more\n",
+                cmd, ps.n);
+        return EXIT_USAGE;
+    }
+    if (ps.p[0].nvalues > PLOT_SENS_PANELS_MAX ||
+        (ps.n == 2 && ps.p[1].nvalues > PLOT_SENS_LINES_MAX)) {
+        fprintf(stderr, "levsim %s: --param: the sensitivity figure draws at "
+                "most %d values of the first parameter (panels) and %d of the "
+                "second (lines); %s has %zu%s%s\n", cmd, PLOT_SENS_PANELS_MAX,
+                PLOT_SENS_LINES_MAX, ps.p[0].key, ps.p[0].nvalues,
+                ps.n == 2 ? ", " : "", ps.n == 2 ? ps.p[1].key : "");
+        return EXIT_USAGE;
+    }
+    if (!j->have_trip || !j->val.has_soc)
+        return EXIT_OK_; /* the figure's check says what is missing */
+    plot_sens *g = &j->sens;
+    g->na = (int)ps.p[0].nvalues;
+    g->nb = ps.n == 2 ? (int)ps.p[1].nvalues : 1;
+    snprintf(g->key_a, sizeof g->key_a, "%s", ps.p[0].key);
+    snprintf(g->key_b, sizeof g->key_b, "%s", ps.n == 2 ? ps.p[1].key : "");
+    memcpy(g->a, ps.p[0].values, (size_t)g->na * sizeof *g->a);
+    if (ps.n == 2)
+        memcpy(g->b, ps.p[1].values, (size_t)g->nb * sizeof *g->b);
+    g->n = j->trip.cycle.n;
+    size_t nk = (size_t)g->na * (size_t)g->nb;
+    g->soc = malloc(nk * g->n * sizeof *g->soc);
+    lev_model *m = malloc(sizeof *m);
+    lev_step *steps = calloc(g->n ? g->n : 1, sizeof *steps);
+    static lev_vehicle v;
+    int rc = EXIT_OK_;
+    if (!g->soc || !m || !steps) {
+        rc = fail(cmd, LEV_E_NOMEM, &err);
+        goto done;
+    }
+    lev_validate_options vo;
+    lev_validate_options_default(&vo);
+    vo.soc0_source = LEV_SOC0_GIVEN; /* every combination from the same SOC */
+    vo.soc0 = j->val.soc0;
+    vo.run.band_speed_mps = j->run_opts.band_speed_mps;
+    vo.run.band_time_s = j->run_opts.band_time_s;
+    double best = INFINITY;
+    for (size_t k = 0; k < nk; k++) {
+        double x[LEV_PARAMS_MAX];
+        lev_grid_point(&ps, k, x);
+        lev_validation val;
+        int st = lev_param_apply(&j->veh, &ps, x, &v, &err);
+        if (!st)
+            st = lev_model_init(m, &v, &err);
+        if (!st)
+            st = lev_validate(m, &j->trip, &vo, steps, &val, &err);
+        if (st) {
+            char combo[256];
+            int len = snprintf(combo, sizeof combo, "%s = %g", ps.p[0].key, x[0]);
+            if (ps.n == 2 && len > 0 && (size_t)len < sizeof combo)
+                snprintf(combo + len, sizeof combo - (size_t)len, ", %s = %g",
+                         ps.p[1].key, x[1]);
+            fprintf(stderr, "levsim %s: %s: %s\n", cmd, combo, err.message);
+            rc = EXIT_INPUT;
+            goto done;
+        }
+        double *soc = g->soc + k * g->n;
+        for (size_t i = 0; i < g->n; i++)
+            soc[i] = steps[i].soc;
+        g->final_error[k] = val.soc_final_error;
+        sens_errors(&j->trip, &val, soc, &g->rms_error[k], &g->reg_rms_error[k]);
+        if (g->reg_rms_error[k] < best) {
+            best = g->reg_rms_error[k];
+            g->best = (int)k;
+        }
+    }
+    j->have_sens = 1;
+done:
+    free(m);
+    free(steps);
+    return rc;
+}
+
 void plot_job_input(const plot_job *j, plot_input *in)
 {
     memset(in, 0, sizeof *in);
@@ -178,6 +354,15 @@ void plot_job_input(const plot_job *j, plot_input *in)
     }
     in->zoom_t0 = j->zoom_t0;
     in->zoom_t1 = j->zoom_t1;
+    if (j->have_trip) {
+        in->trip = &j->trip;
+        in->val = &j->val;
+        in->trip_steps = j->trip_steps;
+        in->sens = j->have_sens ? &j->sens : NULL;
+        if (j->trip_mode) /* titles name the trip */
+            in->cyc = &j->trip.cycle;
+    }
+    in->trip_why = j->trip_why[0] ? j->trip_why : NULL;
     if (j->have_log) {
         in->log = &j->log_clean;
         in->log_res = &j->log_res;
@@ -194,6 +379,11 @@ void plot_job_free(plot_job *j)
     free(j->reps);
     free(j->model);
     free(j->gps_mps);
+    free(j->sens.soc);
+    free(j->trip_steps);
+    j->sens.soc = NULL;
+    j->trip_steps = NULL;
+    lev_trip_free(&j->trip);
     lev_cycle_free(&j->cyc);
     lev_log_free(&j->log_res);
     lev_log_free(&j->log_clean);

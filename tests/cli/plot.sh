@@ -30,8 +30,9 @@ done
 # the kinds the help lists are the kinds tested here
 "$LEVSIM" plot --help > "$TMP/help.txt"
 listed=$(awk '/^kinds:/ { on = 1; next } /^options:/ { on = 0 } on && /^  [a-z]/ { print $1 }' "$TMP/help.txt" | sort | tr '\n' ' ')
-# the log figures are tested in plot_logs.sh
-LOG_KINDS="gps filter-ma-hampel filter-sg"
+# the log figures are tested in plot_logs.sh, the validation ones in
+# plot_validate.sh
+LOG_KINDS="gps filter-ma-hampel filter-sg validation sensitivity"
 tested=$(for ks in $KINDS $LOG_KINDS; do echo "${ks%%:*}"; done | sort | tr '\n' ' ')
 check "help lists the tested kinds ($listed)" test "$listed" = "$tested"
 
