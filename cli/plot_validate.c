@@ -164,12 +164,14 @@ void plot_draw_validation(plot_ctx *c, const plot_input *in)
         plot_line(c, PLOT_S_ENVELOPE2, "soc_reg_pct", "measured, linear regression",
                   t, sr, n);
         plot_line(c, PLOT_S_A, "soc_sim_pct", "simulated", t, ss, n);
-        snprintf(note, sizeof note, "end: measured %.1f %% (regression %.1f %%), "
-                 "simulated %.1f %%: %+.2f points; RMS %.2f points",
-                 v->soc_meas_last * 100.0, v->soc_reg_last * 100.0,
-                 v->soc_sim_last * 100.0, v->soc_final_error * 100.0,
-                 v->soc_rms_error * 100.0);
+        /* two short lines, top right: the SOC falls from the top left */
+        snprintf(note, sizeof note, "end: measured %.1f %%, simulated %.1f %%: "
+                 "%+.2f points", v->soc_meas_last * 100.0,
+                 v->soc_sim_last * 100.0, v->soc_final_error * 100.0);
         plot_note_box(c, 0.988, 0.88, 1.0, note);
+        snprintf(note, sizeof note, "regression %.1f %% at the end; RMS error "
+                 "%.2f points", v->soc_reg_last * 100.0, v->soc_rms_error * 100.0);
+        plot_note_box(c, 0.988, 0.74, 1.0, note);
         plot_panel_finish(c);
     }
     if (v->has_power) {
