@@ -25,6 +25,14 @@ int cli_load_vehicle(const char *spec, char **sets, int nsets, lev_vehicle *v,
                      lev_vehicle_derived *derived, lev_error *err);
 
 /* Resolves --cycle (built-in name or CSV file). */
+/* The temperature options of run, range, plot and report: --thermal (the
+ * vehicle's thermal model on), --ambient-C T (on, at that ambient) and
+ * --battery-temp0-C T (on, the pack starting at T; NAN: at the ambient).
+ * Pass NAN / 0 for options not given.  Checks the range (-60 to 80 °C) and
+ * prints the error: returns -1 on a bad value, else 0 with veh and o set. */
+int cli_thermal_options(const char *cmd, lev_vehicle *veh, lev_run_options *o,
+                        int thermal, double ambient_C, double temp0_C);
+
 int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err);
 
 /* Parses a finite number for option opt of command cmd; prints the error

@@ -34,6 +34,14 @@ static const char RANGE_HELP[] =
     "  --charge-current-A I recharge current; default C/10 (the capacity's\n"
     "                       10-hour rate)\n"
     "  --max-cycles N       repetition limit; default 10000\n"
+    "  --thermal            the vehicle's temperature model on, at its ambient_C\n"
+    "                       (docs/temperature.md)\n"
+    "  --ambient-C T        the test at ambient T, the vehicle soaked at it\n"
+    "                       (thermal model on); repeatable: the test at every T\n"
+    "                       and a table of range and Wh/km (battery and mains)\n"
+    "                       with the change from 20 °C (section 5.2 asks for\n"
+    "                       -7, 20 and 40 °C)\n"
+    "  --battery-temp0-C T  the pack starts at T instead of the ambient\n"
     "  --json FILE          the results as JSON\n"
     "  --table FILE         the per-repetition table as CSV\n"
     "  --out FILE           every step of the whole test as CSV (large)\n"
@@ -115,6 +123,10 @@ static void print_range(FILE *f, const lev_range_result *r,
     fprintf(f, "  from the mains       %10.1f Wh   %8.2f Wh/km   (charger loss %.1f Wh at "
                "efficiency %.2f)\n",
             r->mains_Wh, r->mains_Wh_per_km, r->charger_loss_Wh, o->charger_eff);
+    if (isfinite(r->battery_temp_end_C))
+        fprintf(f, "  temperature          pack %.1f °C at the stop; climate load "
+                   "%.1f Wh%s\n", r->battery_temp_end_C, r->climate_Wh,
+                r->steps_temp_outside ? "; beyond a temperature table on some steps" : "");
     fprintf(f, "\n  rep  SOC start  SOC end  dist km      Ah   Wh/km  Wh/km int.   Ah/km\n");
     size_t n = r->rows, every = n > 30 ? (n + 29) / 30 : 1;
     for (size_t k = 0; k < n; k++) {
@@ -210,13 +222,92 @@ static int write_json(const char *path, const lev_vehicle *v, const lev_cycle *c
     return cli_out_close(&out);
 }
 
+/* One ambient's results for the temperature table. */
+typedef struct ambient_result {
+    double ambient_C;
+    lev_range_result r;
+} ambient_result;
+
+static void pct_cell(char *buf, size_t n, double x, double ref)
+{
+    if (isfinite(x) && isfinite(ref) && ref != 0.0)
+        snprintf(buf, n, "%+7.1f %%", 100.0 * (x - ref) / ref);
+    else
+        snprintf(buf, n, "%9s", "n/a");
+}
+
+static void print_ambients(FILE *f, const lev_vehicle *v, const lev_cycle *c,
+                           const ambient_result *a, int n)
+{
+    int ref = 0;
+    for (int k = 0; k < n; k++)
+        if (a[k].ambient_C == 20.0)
+            ref = k;
+    fprintf(f, "levsim %s: range test of vehicle '%s' on cycle '%s' at %d ambient "
+               "temperatures (thermal model, docs/temperature.md)\n\n",
+            LEVSIM_VERSION, v->name, c->name, n);
+    fprintf(f, "  ambient    range km   vs %g °C   battery Wh/km   vs %g °C   "
+               "mains Wh/km   vs %g °C   pack at end   stopped by\n",
+            a[ref].ambient_C, a[ref].ambient_C, a[ref].ambient_C);
+    for (int k = 0; k < n; k++) {
+        const lev_range_result *r = &a[k].r;
+        char p1[32], p2[32], p3[32];
+        pct_cell(p1, sizeof p1, r->range_km, a[ref].r.range_km);
+        pct_cell(p2, sizeof p2, r->battery_Wh_per_km, a[ref].r.battery_Wh_per_km);
+        pct_cell(p3, sizeof p3, r->mains_Wh_per_km, a[ref].r.mains_Wh_per_km);
+        fprintf(f, "  %5.1f °C  %9.1f  %9s  %14.1f  %9s  %12.1f  %9s  %8.1f °C   %s\n",
+                a[k].ambient_C, r->range_km, p1, r->battery_Wh_per_km, p2,
+                r->mains_Wh_per_km, p3, r->battery_temp_end_C,
+                lev_range_stop_name(r->stop_reason));
+    }
+    for (int k = 0; k < n; k++)
+        if (a[k].r.steps_temp_outside)
+            fprintf(f, "  note: at %g °C the pack's temperature lay beyond a "
+                       "temperature table on %zu steps (its end value used)\n",
+                    a[k].ambient_C, a[k].r.steps_temp_outside);
+    fprintf(f, "\n  the vehicle soaked at each ambient (pack at the ambient at the "
+               "start), climate load from the ambient; mains energy recharges at "
+               "the pack's end temperature\n");
+}
+
+static int write_ambients_json(const char *path, const lev_vehicle *v,
+                               const lev_cycle *c, const ambient_result *a, int n)
+{
+    cli_out out;
+    if (cli_out_open(&out, path))
+        return -1;
+    FILE *f = out.f;
+    fprintf(f, "{\n  \"levsim_version\": \"%s\",\n", LEVSIM_VERSION);
+    fprintf(f, "  \"vehicle\": \"%s\",\n  \"cycle\": \"%s\",\n  \"ambients\": [\n",
+            v->name, c->name);
+    for (int k = 0; k < n; k++) {
+        const lev_range_result *r = &a[k].r;
+        fprintf(f, "   {\n");
+        jnum(f, " ambient_C", a[k].ambient_C, ",");
+        jnum(f, " range_km", r->range_km, ",");
+        jnum(f, " battery_Wh_per_km", r->battery_Wh_per_km, ",");
+        jnum(f, " mains_Wh_per_km", r->mains_Wh_per_km, ",");
+        jnum(f, " cycles", r->cycles, ",");
+        jnum(f, " battery_temp_end_C", r->battery_temp_end_C, ",");
+        jnum(f, " climate_Wh", r->climate_Wh, ",");
+        jnum(f, " steps_temp_outside_tables", (double)r->steps_temp_outside, ",");
+        fprintf(f, "    \"stop_reason\": \"%s\"\n   }%s\n",
+                lev_range_stop_name(r->stop_reason), k + 1 < n ? "," : "");
+    }
+    fputs("  ]\n}\n", f);
+    return cli_out_close(&out);
+}
+
+#define AMBIENTS_MAX 16
+
 int cmd_range(int argc, char **argv)
 {
     const char *vehicle = NULL, *cycle = "WMTC_PART1_REDUCED", *json = NULL,
                *table = NULL, *out = NULL;
-    static cli_list sets;
-    sets.n = 0;
-    int quiet = 0, wmtc = 0, strict = 0;
+    static cli_list sets, ambients;
+    sets.n = ambients.n = 0;
+    int quiet = 0, wmtc = 0, strict = 0, thermal = 0;
+    double temp0 = NAN;
     double dt = 1.0, band_kmh = 2.0, band_s = 1.0, excursion = 0.0,
            charger = 0.90, current = 0.0, max_cycles = 10000;
     const cli_option options[] = {
@@ -229,6 +320,8 @@ int cmd_range(int argc, char **argv)
         {"--max-cycles", CLI_NUMBER, &max_cycles},
         {"--json", CLI_STRING, &json},       {"--table", CLI_STRING, &table},
         {"--out", CLI_STRING, &out},         {"--quiet", CLI_FLAG, &quiet},
+        {"--thermal", CLI_FLAG, &thermal},   {"--ambient-C", CLI_LIST, &ambients},
+        {"--battery-temp0-C", CLI_NUMBER, &temp0},
         {NULL, 0, NULL}};
     int p = cli_parse_options("range", argc, argv, options, RANGE_HELP);
     if (p)
@@ -236,6 +329,22 @@ int cmd_range(int argc, char **argv)
     if (!(max_cycles >= 1 && max_cycles <= 1e6 && max_cycles == floor(max_cycles))) {
         fprintf(stderr, "levsim range: --max-cycles: must be a whole number "
                         "from 1 to 1000000\n");
+        return EXIT_USAGE;
+    }
+    double amb[AMBIENTS_MAX];
+    int namb = ambients.n;
+    if (namb > AMBIENTS_MAX) {
+        fprintf(stderr, "levsim range: --ambient-C: at most %d temperatures\n",
+                AMBIENTS_MAX);
+        return EXIT_USAGE;
+    }
+    for (int k = 0; k < namb; k++)
+        if (cli_parse_double("range", "--ambient-C", ambients.item[k], &amb[k]))
+            return EXIT_USAGE;
+    if (namb > 1 && (table || out)) {
+        fprintf(stderr, "levsim range: --%s takes the test at one ambient "
+                "temperature; give one --ambient-C (or run once per "
+                "temperature)\n", table ? "table" : "out");
         return EXIT_USAGE;
     }
     lev_range_options ro;
@@ -266,8 +375,49 @@ int cmd_range(int argc, char **argv)
     int st = model && rows ? LEV_OK : LEV_E_NOMEM;
     if (!st)
         st = cli_load_vehicle(vehicle, sets.item, sets.n, &veh, &derived, &err);
+    lev_run_options thermal_o;
+    lev_run_options_default(&thermal_o);
+    if (!st && cli_thermal_options("range", &veh, &thermal_o, thermal,
+                                   namb ? amb[0] : NAN, temp0)) {
+        rc = EXIT_USAGE;
+        goto done;
+    }
+    if (!st && !isnan(temp0)) {
+        fprintf(stderr, "levsim range: --battery-temp0-C: the range test soaks the "
+                "vehicle at the ambient; its pack starts there\n");
+        rc = EXIT_USAGE;
+        goto done;
+    }
     if (!st)
         st = cli_load_cycle(cycle, dt, &cyc, &err);
+    if (!st && namb > 1) {
+        /* the test at every ambient, then the consumer table */
+        ambient_result res_a[AMBIENTS_MAX];
+        for (int k = 0; k < namb && !st; k++) {
+            veh.ambient_C = amb[k];
+            res_a[k].ambient_C = amb[k];
+            st = lev_model_init(model, &veh, &err);
+            if (!st)
+                st = lev_range_test(model, &cyc, &ro, rows, (size_t)ro.max_cycles,
+                                    NULL, NULL, &res_a[k].r, &err);
+            if (!st && res_a[k].r.stop_reason == LEV_STOP_NO_MOTION) {
+                fprintf(stderr, "levsim range: at %g °C vehicle '%s' cannot drive "
+                        "cycle '%s'\n", amb[k], veh.name, cyc.name);
+                rc = EXIT_INPUT;
+            }
+        }
+        if (st) {
+            fprintf(stderr, "levsim range: %s\n",
+                    err.message[0] ? err.message : lev_status_name(st));
+            rc = EXIT_INPUT;
+            goto done;
+        }
+        if (!quiet)
+            print_ambients(stdout, &veh, &cyc, res_a, namb);
+        if (json && write_ambients_json(json, &veh, &cyc, res_a, namb))
+            rc = EXIT_OUTPUT;
+        goto done;
+    }
     if (!st)
         st = lev_model_init(model, &veh, &err);
     lev_energy_figures fig;

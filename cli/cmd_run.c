@@ -25,6 +25,12 @@ static const char RUN_HELP[] =
     "                       as in the vehicle file)\n"
     "  --dt S               simulation step in seconds; the cycle is resampled;\n"
     "                       default 1\n"
+    "  --thermal            the vehicle's temperature model on (docs/temperature.md):\n"
+    "                       battery temperature, OCV/R/capacity vs temperature,\n"
+    "                       Peukert, climate load; at the vehicle's ambient_C\n"
+    "  --ambient-C T        the same at ambient T (-60 to 80 °C)\n"
+    "  --battery-temp0-C T  the pack starts at T (a cold-soaked or pre-heated\n"
+    "                       pack); default the ambient\n"
     "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
     "  --band-s T           trace tolerance band in time, s; default 1\n"
     "  --out FILE           write every step (all quantities of the chain) as CSV\n"
@@ -41,7 +47,8 @@ int cmd_run(int argc, char **argv)
     int quiet = 0;
     static cli_list sets; /* large: keep off the stack */
     sets.n = 0;
-    double dt = 1.0, band_kmh = 2.0, band_s = 1.0;
+    double dt = 1.0, band_kmh = 2.0, band_s = 1.0, ambient = NAN, temp0 = NAN;
+    int thermal = 0;
     lev_run_options opts;
     lev_run_options_default(&opts);
     int rc = EXIT_OK_;
@@ -51,6 +58,8 @@ int cmd_run(int argc, char **argv)
         {"--set", CLI_LIST, &sets},          {"--soc0", CLI_NUMBER, &opts.soc0},
         {"--dt", CLI_NUMBER, &dt},           {"--band-kmh", CLI_NUMBER, &band_kmh},
         {"--band-s", CLI_NUMBER, &band_s},   {"--quiet", CLI_FLAG, &quiet},
+        {"--thermal", CLI_FLAG, &thermal},   {"--ambient-C", CLI_NUMBER, &ambient},
+        {"--battery-temp0-C", CLI_NUMBER, &temp0},
         {NULL, 0, NULL}};
     int p = cli_parse_options("run", argc, argv, options, RUN_HELP);
     if (p)
@@ -69,6 +78,10 @@ int cmd_run(int argc, char **argv)
     int st = model ? LEV_OK : LEV_E_NOMEM;
     if (!st)
         st = cli_load_vehicle(vehicle, sets.item, sets.n, &veh, &derived, &err);
+    if (!st && cli_thermal_options("run", &veh, &opts, thermal, ambient, temp0)) {
+        rc = EXIT_USAGE;
+        goto done;
+    }
     if (!st)
         st = cli_load_cycle(cycle, dt, &cyc, &err);
     if (!st)

@@ -63,7 +63,8 @@ static int write_table(const char *path, const lev_trip *trips,
           "soc_reg_slope_per_h,soc_reg_r2,dsoc_reg_pct,soc_reg_rms_error_pts,"
           "e_meas_kWh,e_sim_kWh,energy_error_pct,wh_per_km_meas,"
           "wh_per_km_sim,charge_meas_Ah,charge_sim_Ah,current_rms_error_A,"
-          "current_mean_error_A,current_meas_rms_A,time_outside_band_s\n",
+          "current_mean_error_A,current_meas_rms_A,time_outside_band_s,"
+          "ambient_mean_C,battery_temp_end_C,climate_kWh\n",
           f);
     static const char *const SRC[] = {"auto", "log", "voltage", "given"};
     for (size_t i = 0; i < n; i++) {
@@ -109,6 +110,9 @@ static int write_table(const char *path, const lev_trip *trips,
         csv_num(f, v->current_mean_error_A);
         csv_num(f, v->current_meas_rms_A);
         csv_num(f, v->run.time_outside_band_s);
+        csv_num(f, v->run.ambient_mean_C);
+        csv_num(f, v->run.battery_temp_end_C);
+        csv_num(f, v->run.e_climate_J / 3.6e6);
         fputc('\n', f);
     }
     return cli_out_close(&o);

@@ -42,6 +42,27 @@ int cli_load_vehicle(const char *spec, char **sets, int nsets, lev_vehicle *v,
     return lev_vehicle_check(v, nsets ? "--set" : spec, err);
 }
 
+int cli_thermal_options(const char *cmd, lev_vehicle *veh, lev_run_options *o,
+                        int thermal, double ambient_C, double temp0_C)
+{
+    const char *names[2] = {"--ambient-C", "--battery-temp0-C"};
+    double vals[2] = {ambient_C, temp0_C};
+    for (int k = 0; k < 2; k++)
+        if (!isnan(vals[k]) &&
+            !(vals[k] >= LEV_TEMP_MIN_C && vals[k] <= LEV_TEMP_MAX_C)) {
+            fprintf(stderr, "levsim %s: %s %g: not a temperature a road vehicle "
+                    "meets (-60 to 80 °C)\n", cmd, names[k], vals[k]);
+            return -1;
+        }
+    if (thermal || !isnan(ambient_C) || !isnan(temp0_C))
+        veh->thermal = 1;
+    if (!isnan(ambient_C))
+        veh->ambient_C = ambient_C;
+    if (o)
+        o->battery_temp0_C = temp0_C;
+    return 0;
+}
+
 int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err)
 {
     if (!spec)

@@ -46,7 +46,8 @@ int cli_out_close(cli_out *o)
 /* Flag names, in bit order. */
 static const char *const FLAG_NAMES[] = {
     "torque_limit", "friction", "derated", "battery_limit", "speed_limit",
-    "trace_miss", "regen_blocked", "map_outside", "stall", "depleted"};
+    "trace_miss", "regen_blocked", "map_outside", "stall", "depleted",
+    "temp_outside"};
 
 static void write_flags(FILE *f, unsigned flags)
 {
@@ -84,7 +85,8 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
           "eff_motor,p_motor_elec_W,p_aux_W,p_battery_W,p_battery_max_W,"
           "ocv_V,r_ohm,current_A,voltage_V,soc,loss_driveline_W,"
           "loss_motor_W,loss_inverter_W,loss_battery_W,loss_friction_W,"
-          "peak_timer_s,flags\n", f);
+          "peak_timer_s,ambient_C,battery_temp_C,p_climate_W,heat_to_env_W,"
+          "current_soc_A,flags\n", f);
     for (size_t i = 0; i < n; i++) {
         const lev_step *s = &steps[i];
         fprintf(f, "%.10g", s->time_s);
@@ -101,7 +103,9 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
             s->p_battery_W, s->p_battery_max_W, s->ocv_V, s->r_ohm,
             s->current_A, s->voltage_V, s->soc, s->loss_driveline_W,
             s->loss_motor_W, s->loss_inverter_W, s->loss_battery_W,
-            s->loss_friction_W, s->peak_timer_s};
+            s->loss_friction_W, s->peak_timer_s, s->ambient_C,
+            s->battery_temp_C, s->p_climate_W, s->heat_to_env_W,
+            s->current_soc_A};
         for (size_t k = 0; k < sizeof row / sizeof *row; k++)
             num(f, row[k]);
         fputc(',', f);
@@ -203,6 +207,15 @@ int write_summary_json(const char *path, const lev_vehicle *v,
     jnum(f, "steps_regen_blocked", (double)s->n_regen_blocked, 0);
     jnum(f, "steps_map_outside", (double)s->n_map_outside, 0);
     jnum(f, "steps_stalled", (double)s->n_stall, 0);
+    jnum(f, "thermal_model", v->thermal, 0);
+    jnum(f, "ambient_mean_C", s->ambient_mean_C, 0);
+    jnum(f, "battery_temp_start_C", s->battery_temp_start_C, 0);
+    jnum(f, "battery_temp_end_C", s->battery_temp_end_C, 0);
+    jnum(f, "battery_temp_min_C", s->battery_temp_min_C, 0);
+    jnum(f, "battery_temp_max_C", s->battery_temp_max_C, 0);
+    jnum(f, "climate_energy_kWh", s->e_climate_J / kWh, 0);
+    jnum(f, "charge_soc_Ah", s->charge_soc_Ah, 0);
+    jnum(f, "steps_temp_outside_tables", (double)s->n_temp_outside, 0);
     jnum(f, "depleted", s->depleted, 0);
     jnum(f, "depleted_time_s", s->depleted ? s->depleted_time_s : NAN, 1);
     fputs("}\n", f);
@@ -261,6 +274,21 @@ void print_summary(FILE *f, const lev_vehicle *v, const lev_cycle *c,
             s->n_torque_limit, s->n_speed_limit, s->n_batt_limit, s->n_derated,
             s->derate_time_s, s->n_friction, s->n_regen_blocked, s->n_map_outside,
             s->n_stall);
+    if (v->thermal) {
+        fprintf(f, "\ntemperature (thermal model, docs/temperature.md)\n");
+        fprintf(f, "  ambient            %10.1f °C mean\n", s->ambient_mean_C);
+        fprintf(f, "  battery            %10.2f -> %.2f °C   (min %.2f, max %.2f)\n",
+                s->battery_temp_start_C, s->battery_temp_end_C,
+                s->battery_temp_min_C, s->battery_temp_max_C);
+        fprintf(f, "  climate load       %10.2f Wh   (inside the auxiliaries)\n",
+                s->e_climate_J / Wh);
+        fprintf(f, "  SOC-counted charge %10.4f Ah   (Peukert, usable capacity)\n",
+                s->charge_soc_Ah);
+        if (s->n_temp_outside)
+            fprintf(f, "  beyond the tables  %10zu steps: the pack's temperature "
+                       "lay outside a temperature table, its end value was used\n",
+                    s->n_temp_outside);
+    }
     fprintf(f, "\nenergy audit [Wh]: battery internal energy = wheels + losses\n");
     fprintf(f, "  battery internal   %10.3f\n", s->e_battery_chem_J / Wh);
     fprintf(f, "  wheels (net)       %10.3f\n", (s->e_wheel_pos_J + s->e_wheel_neg_J) / Wh);
@@ -279,7 +307,7 @@ void print_summary(FILE *f, const lev_vehicle *v, const lev_cycle *c,
     fprintf(f, "  inertia, end-speed bias %5.3f Wh   (1/2 M sum dv^2; 0 with "
                "[model] speed_point = \"mid\")\n", s->inertia_bias_J / Wh);
     fprintf(f, "  charge             %10.4f Ah; minus delta SOC x capacity: %.3g Ah\n",
-            s->charge_Ah, s->charge_residual_Ah);
+            v->thermal ? s->charge_soc_Ah : s->charge_Ah, s->charge_residual_Ah);
     if (s->depleted)
         fprintf(f, "\nbattery depleted at t = %.0f s\n", s->depleted_time_s);
 }

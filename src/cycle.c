@@ -90,6 +90,7 @@ void lev_cycle_free(lev_cycle *c)
         return;
     free(c->speed_mps);
     free(c->grade_rad);
+    free(c->ambient_C);
     memset(c, 0, sizeof *c);
 }
 

@@ -17,7 +17,7 @@
 
 static const char *const QTY_NAMES[LEV_LOG_QTY_COUNT] = {
     "time", "speed", "lat", "lon", "alt", "motor_speed", "soc", "current",
-    "voltage"};
+    "voltage", "ambient"};
 
 /* Accepted spellings of each unit (first is the canonical name). */
 static const struct {
@@ -34,6 +34,7 @@ static const struct {
     {LEV_UNIT_FRACTION, "fraction"}, {LEV_UNIT_FRACTION, "frac"},
     {LEV_UNIT_A, "A"},          {LEV_UNIT_A_NEG, "-A"},
     {LEV_UNIT_V, "V"},
+    {LEV_UNIT_C, "C"},          {LEV_UNIT_C, "degC"},
 };
 #define N_UNIT_WORDS (sizeof UNIT_WORDS / sizeof UNIT_WORDS[0])
 
@@ -43,7 +44,7 @@ static const int QTY_UNITS[LEV_LOG_QTY_COUNT][3] = {
     {LEV_UNIT_DEG, 0, 0},             {LEV_UNIT_DEG, 0, 0},
     {LEV_UNIT_M, 0, 0},               {LEV_UNIT_RPM, LEV_UNIT_RADPS, 0},
     {LEV_UNIT_PCT, LEV_UNIT_FRACTION, 0}, {LEV_UNIT_A, LEV_UNIT_A_NEG, 0},
-    {LEV_UNIT_V, 0, 0}};
+    {LEV_UNIT_V, 0, 0},               {LEV_UNIT_C, 0, 0}};
 
 /* Standard column names tried, in order, for a quantity not mapped. */
 static const struct {
@@ -74,6 +75,10 @@ static const struct {
     {LEV_LOG_VOLTAGE, "voltage_V", LEV_UNIT_V},
     {LEV_LOG_VOLTAGE, "batt_voltage_V", LEV_UNIT_V},
     {LEV_LOG_VOLTAGE, "battery_voltage_V", LEV_UNIT_V},
+    {LEV_LOG_AMBIENT, "ambient_temp_C", LEV_UNIT_C},
+    {LEV_LOG_AMBIENT, "ambient_C", LEV_UNIT_C},
+    {LEV_LOG_AMBIENT, "amb_temp_C", LEV_UNIT_C},
+    {LEV_LOG_AMBIENT, "outside_temp_C", LEV_UNIT_C},
 };
 #define N_STANDARD (sizeof STANDARD / sizeof STANDARD[0])
 
@@ -86,7 +91,8 @@ static const struct {
     {"_kph", LEV_UNIT_KMH},   {"_mps", LEV_UNIT_MPS},   {"_deg", LEV_UNIT_DEG},
     {"_m", LEV_UNIT_M},       {"_rpm", LEV_UNIT_RPM},   {"_radps", LEV_UNIT_RADPS},
     {"_pct", LEV_UNIT_PCT},   {"_percent", LEV_UNIT_PCT},
-    {"_frac", LEV_UNIT_FRACTION}, {"_v", LEV_UNIT_V},
+    {"_frac", LEV_UNIT_FRACTION}, {"_v", LEV_UNIT_V},   {"_degc", LEV_UNIT_C},
+    {"_c", LEV_UNIT_C},
 };
 #define N_SUFFIXES (sizeof SUFFIXES / sizeof SUFFIXES[0])
 
@@ -705,6 +711,13 @@ static int parse_rows(reader *r, const char **pos, int *number, span *f,
              * years, 3.6e12 km/h, a TW); beyond it sums and products such
              * as the distance overflow (found by fuzzing: a speed of
              * .91e308 km/h made the distance infinite) */
+            if (q == LEV_LOG_AMBIENT &&
+                !(si >= LEV_TEMP_MIN_C && si <= LEV_TEMP_MAX_C))
+                return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
+                                r->names[c],
+                                "ambient %g °C is not a temperature a road "
+                                "vehicle meets (-60 to 80 °C): check the "
+                                "field and its unit", x);
             if (!(fabs(si) <= LOG_VALUE_MAX_SI))
                 return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
                                 r->names[c],

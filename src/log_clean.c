@@ -10,7 +10,11 @@
 #include <string.h>
 
 #define IRREGULAR_TOL 0.01       /* relative to the median interval       */
-#define RESAMPLE_MAX 100000000.0 /* samples of a resampled segment         */
+/* Samples of a resampled segment: the cycle reader's 1e7 (116 days at 1
+ * s).  Was 1e8: a log whose time jumps by 3e7 s (a timestamp glitch,
+ * bridged as a gap) took 8 s and 3 GB to resample (found by fuzzing,
+ * fuzz/crashes/log_csv/time-jump-resample-3e7-samples.csv). */
+#define RESAMPLE_MAX 10000000.0
 #define NODE_EPS 1e-9
 
 static const char *const KIND_NAMES[LEV_CLEAN_KIND_COUNT] = {
@@ -542,10 +546,13 @@ int lev_log_resample(const lev_log *in, size_t seg, double dt_s,
                             t[i], t[i - 1]);
     double span_s = t[b - 1] - t[a];
     if (span_s / dt_s > RESAMPLE_MAX)
-        return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
-                        "a %g s log at a %g s step needs more than %.0f "
-                        "samples",
-                        span_s, dt_s, RESAMPLE_MAX);
+        return lev_fail(err, LEV_E_INVALID, file, in->line[b - 1],
+                        in->column[LEV_LOG_TIME],
+                        "the log runs from %g s (line %d) to %g s: at a %g s "
+                        "step that is more than %.0f samples; a time stamp "
+                        "this far off is a glitch (remove the row) or the "
+                        "time column's unit is wrong",
+                        t[a], in->line[a], t[b - 1], dt_s, RESAMPLE_MAX);
     size_t n = (size_t)floor(span_s / dt_s + NODE_EPS) + 1;
     unsigned mask = 0;
     for (int q = 0; q < LEV_LOG_QTY_COUNT; q++)
@@ -639,6 +646,16 @@ int lev_log_to_cycle(const lev_log *log, double dt_s,
                                 "grade", g);
             }
         }
+    }
+    if (log->q[LEV_LOG_AMBIENT]) {
+        /* the logged ambient, for the thermal model */
+        out->ambient_C = malloc(log->n * sizeof *out->ambient_C);
+        if (!out->ambient_C) {
+            lev_cycle_free(out);
+            return lev_fail(err, LEV_E_NOMEM, log->file, 0, "", "out of memory");
+        }
+        memcpy(out->ambient_C, log->q[LEV_LOG_AMBIENT],
+               log->n * sizeof *out->ambient_C);
     }
     snprintf(out->name, sizeof out->name, "%s", log->name);
     return LEV_OK;

@@ -149,6 +149,84 @@ void lev_state_init(const lev_model *m, lev_state *s, double soc0)
     memset(s, 0, sizeof *s);
     s->soc = soc0;
     s->ratio_prev = m->veh.ratio_min;
+    s->battery_temp_C = m->veh.ambient_C;
+}
+
+/* ---- temperature (docs/temperature.md) -------------------------------- */
+
+/* The climate load at ambient t_amb: heating below the comfort band,
+ * cooling above it, each capped. */
+double lev_climate_power_W(const lev_vehicle *v, double t_amb)
+{
+    double lo = v->comfort_C - 0.5 * v->climate_deadband_K;
+    double hi = v->comfort_C + 0.5 * v->climate_deadband_K;
+    if (t_amb < lo) {
+        double p = v->heating_WpK * (lo - t_amb);
+        return p < v->heating_max_W ? p : v->heating_max_W;
+    }
+    if (t_amb > hi) {
+        double p = v->cooling_WpK * (t_amb - hi);
+        return p < v->cooling_max_W ? p : v->cooling_max_W;
+    }
+    return 0.0;
+}
+
+/* A 1-D temperature table at t: n = 0 gives `none`, one node a constant;
+ * *outside is set when t lies beyond the axis (the end value is used). */
+static double temp_table(const lev_table1 *tab, double t, double none,
+                         int *outside)
+{
+    if (tab->n == 0)
+        return none;
+    if (tab->n == 1)
+        return tab->y[0];
+    return lev_table1_eval(tab, t, outside);
+}
+
+
+/* 1 when t lies beyond the temperature axis of a table in use. */
+static int temp_beyond1(const lev_table1 *tab, double t)
+{
+    return tab->n > 1 && (t < tab->x[0] || t > tab->x[tab->n - 1]);
+}
+
+static int temp_beyond2(const lev_table2 *tab, double t)
+{
+    return tab->nx > 0 && tab->ny > 1 && (t < tab->y[0] || t > tab->y[tab->ny - 1]);
+}
+
+void lev_battery_at(const lev_vehicle *v, double soc, double temp_C,
+                    double *ocv_V, double *r_ohm, double *capacity_factor,
+                    int *outside)
+{
+    int o = 0;
+    double ocv, r;
+    if (v->battery_ocv_T.nx > 0) {
+        ocv = lev_table2_eval(&v->battery_ocv_T, soc, temp_C, NULL);
+        o |= temp_beyond2(&v->battery_ocv_T, temp_C);
+    } else {
+        ocv = lev_table1_eval(&v->battery_ocv, soc, NULL) +
+              temp_table(&v->ocv_shift_T, temp_C, 0.0, NULL);
+        o |= temp_beyond1(&v->ocv_shift_T, temp_C);
+    }
+    if (v->battery_r_T.nx > 0) {
+        r = lev_table2_eval(&v->battery_r_T, soc, temp_C, NULL);
+        o |= temp_beyond2(&v->battery_r_T, temp_C);
+    } else {
+        r = lev_table1_eval(&v->battery_r, soc, NULL) *
+            temp_table(&v->r_factor_T, temp_C, 1.0, NULL);
+        o |= temp_beyond1(&v->r_factor_T, temp_C);
+    }
+    double cf = temp_table(&v->capacity_factor_T, temp_C, 1.0, NULL);
+    o |= temp_beyond1(&v->capacity_factor_T, temp_C);
+    if (ocv_V)
+        *ocv_V = ocv;
+    if (r_ohm)
+        *r_ohm = r;
+    if (capacity_factor)
+        *capacity_factor = cf;
+    if (outside)
+        *outside = o;
 }
 
 /* Gear for the final-drive speed and resistant power: the map value
@@ -177,6 +255,8 @@ typedef struct step_ctx {
     double grade, dt, inv_dt;
     double f_roll_N, f_grade_N; /* rolling (when moving) and grade forces  */
     double ocv, res, p_max, inv_p_max; /* battery at the SOC at step start */
+    double p_aux_W, p_aux_dc_W; /* auxiliaries (with the climate load)     */
+    double inv_cap_As;          /* 1 / usable capacity, A s                */
 } step_ctx;
 
 /* Evaluates the whole chain at speed v (end of step), with the acceleration
@@ -268,11 +348,11 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
              * soc_max this step: the motor brakes less, friction more.  The
              * charging current is at most |P_mech| / OCV (every efficiency
              * <= 1), so far from full there is nothing to check. */
-            double room_A = (p->soc_max - s->soc) / (cx->dt * m->inv_capacity_As);
+            double room_A = (p->soc_max - s->soc) / (cx->dt * cx->inv_cap_As);
             if (s->started && w_m > 0.0 && room_A * cx->ocv < -t_m * w_m) {
                 double i_min = -room_A;
                 double p_min = cx->ocv * i_min - cx->res * i_min * i_min;
-                double p_elec_min = (p_min - m->p_aux_dc_W) / p->inverter_eff;
+                double p_elec_min = (p_min - cx->p_aux_dc_W) / p->inverter_eff;
                 double t_cap = 0.0;
                 if (p_elec_min < 0.0) {
                     t_cap = t_m;
@@ -325,7 +405,7 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
     /* 6. inverter and auxiliaries (the auxiliaries draw through it) */
     double eta_inv = p->inverter_eff;
     double p_motor_dc = p_elec >= 0.0 ? p_elec * m->inv_eta_inv : p_elec * eta_inv;
-    double p_batt = p_motor_dc + m->p_aux_dc_W;
+    double p_batt = p_motor_dc + cx->p_aux_dc_W;
 
     /* 7. battery: Rint, I from the power balance OCV*I = P + R*I^2 */
     double ocv = cx->ocv, res = cx->res, p_max = cx->p_max;
@@ -371,7 +451,7 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
     o->p_motor_mech_W = p_mech;
     o->eff_motor = eta_m;
     o->p_motor_elec_W = p_elec;
-    o->p_aux_W = p->aux_power_W;
+    o->p_aux_W = cx->p_aux_W;
     o->p_battery_W = p_batt;
     o->p_battery_max_W = p_max;
     o->ocv_V = ocv;
@@ -384,7 +464,7 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
     o->loss_motor_W = loss_motor;
     o->loss_inverter_W = (p_elec >= 0.0 ? p_elec * (m->inv_eta_inv - 1.0)
                                         : -p_elec * (1.0 - eta_inv)) +
-                         p->aux_power_W * (m->inv_eta_inv - 1.0);
+                         cx->p_aux_W * (m->inv_eta_inv - 1.0);
     o->loss_battery_W = cur * cur * res;
     o->loss_friction_W = -f_fric * vr;
     o->flags = flags;
@@ -450,9 +530,18 @@ static double solve_speed(const lev_model *m, const lev_state *s,
 int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out)
 {
+    return lev_step_advance_env(m, s, v_target_mps, grade_rad, m->veh.ambient_C,
+                                dt_s, out);
+}
+
+int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
+                         double grade_rad, double ambient_C, double dt_s,
+                         lev_step *out)
+{
     /* comparisons are false for NaN, so this also rejects NaN and inf */
     if (!(v_target_mps >= 0.0 && v_target_mps < 1e3 && grade_rad > -0.8 &&
-          grade_rad < 0.8 && dt_s > 0.0 && dt_s < 1e6))
+          grade_rad < 0.8 && dt_s > 0.0 && dt_s < 1e6 &&
+          ambient_C >= LEV_TEMP_MIN_C && ambient_C <= LEV_TEMP_MAX_C))
         return LEV_E_INVALID;
     const lev_vehicle *p = &m->veh;
     step_ctx cx;
@@ -477,6 +566,21 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
     } else {
         cx.ocv = eval1(&m->ax_ocv, &p->battery_ocv, s->soc, &ob);
         cx.res = eval1(&m->ax_r, &p->battery_r, s->soc, &ob);
+    }
+    cx.p_aux_W = p->aux_power_W;
+    cx.p_aux_dc_W = m->p_aux_dc_W;
+    cx.inv_cap_As = m->inv_capacity_As;
+    double climate = 0.0;
+    int t_out = 0;
+    if (p->thermal) {
+        /* the battery at its temperature at the step's start, the climate
+         * load at the ambient */
+        double cf;
+        lev_battery_at(p, s->soc, s->battery_temp_C, &cx.ocv, &cx.res, &cf, &t_out);
+        climate = lev_climate_power_W(p, ambient_C);
+        cx.p_aux_W += climate;
+        cx.p_aux_dc_W = cx.p_aux_W * m->inv_eta_inv;
+        cx.inv_cap_As = m->inv_capacity_As / cf;
     }
     cx.p_max = cx.ocv * cx.ocv / (4.0 * cx.res);
     cx.inv_p_max = 1.0 / cx.p_max;
@@ -588,9 +692,38 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
     }
     out->peak_timer_s = s->peak_timer_s;
 
-    /* Coulomb counting */
-    s->soc -= out->current_A * span * m->inv_capacity_As;
+    /* Coulomb counting; with temperature, over the usable capacity at the
+     * pack's temperature, a discharge current weighted by Peukert's law */
+    double i_soc = out->current_A;
+    if (p->thermal && i_soc > 0.0 && p->peukert_exponent > 1.0)
+        i_soc *= pow(i_soc / p->peukert_ref_A, p->peukert_exponent - 1.0);
+    out->current_soc_A = i_soc * (cx.inv_cap_As / m->inv_capacity_As);
+    s->soc -= i_soc * span * cx.inv_cap_As;
     out->soc = s->soc;
+    out->ambient_C = ambient_C;
+    out->p_climate_W = climate;
+    if (p->thermal) {
+        /* lumped pack: m c dT/dt = Q - UA (T - T_amb) - UA_c (T - T_cabin),
+         * Q = I^2 R of the step, solved exactly over the step */
+        double mc = p->battery_mass_kg * p->battery_cp_JpkgK;
+        double ua = p->battery_ua_WpK + p->battery_ua_cabin_WpK;
+        double q = out->loss_battery_W, t0 = s->battery_temp_C, t1;
+        if (ua > 0.0) {
+            double t_inf = (p->battery_ua_WpK * ambient_C +
+                            p->battery_ua_cabin_WpK * p->comfort_C + q) / ua;
+            t1 = t_inf + (t0 - t_inf) * exp(-ua * span / mc);
+        } else {
+            t1 = t0 + q * span / mc;
+        }
+        /* the heat it gave to its surroundings over the step, mean W */
+        out->heat_to_env_W = span > 0.0 ? q - mc * (t1 - t0) / span : 0.0;
+        s->battery_temp_C = t1;
+        if (t_out)
+            flags |= LEV_F_TEMP_OUTSIDE;
+    } else {
+        out->heat_to_env_W = 0.0;
+    }
+    out->battery_temp_C = s->battery_temp_C;
     s->speed_mps = out->speed_mps;
     s->ratio_prev = out->ratio_gearbox;
     s->started = 1;

@@ -75,18 +75,30 @@ void lev_range_options_default(lev_range_options *o)
  * from soc_a up to soc_b: integrate (OCV + I R) I dt with
  * dt = 3600 C dSOC / I (trapezoids, 1000 intervals). */
 static void recharge(const lev_vehicle *v, double soc_a, double soc_b,
-                     double current_A, double *term_J, double *loss_J)
+                     double current_A, double temp_C, double *term_J,
+                     double *loss_J)
 {
     *term_J = 0.0;
     *loss_J = 0.0;
     if (!(soc_b > soc_a))
         return;
     const int n = 1000;
-    double h = (soc_b - soc_a) / n, q = 3600.0 * v->capacity_Ah * h;
+    /* with the thermal model the pack charges at its temperature at the
+     * end of the test (held: a C/10 charge warms it little) and the SOC
+     * spans its usable capacity there */
+    double cf = 1.0;
+    if (v->thermal)
+        lev_battery_at(v, soc_a, temp_C, NULL, NULL, &cf, NULL);
+    double h = (soc_b - soc_a) / n, q = 3600.0 * v->capacity_Ah * cf * h;
     for (int k = 0; k <= n; k++) {
         double soc = soc_a + h * k, w = (k == 0 || k == n) ? 0.5 : 1.0;
-        double ocv = lev_table1_eval(&v->battery_ocv, soc, NULL);
-        double r = lev_table1_eval(&v->battery_r, soc, NULL);
+        double ocv, r;
+        if (v->thermal) {
+            lev_battery_at(v, soc, temp_C, &ocv, &r, NULL, NULL);
+        } else {
+            ocv = lev_table1_eval(&v->battery_ocv, soc, NULL);
+            r = lev_table1_eval(&v->battery_r, soc, NULL);
+        }
         *term_J += w * (ocv + current_A * r) * q;
         *loss_J += w * current_A * r * q;
     }
@@ -146,7 +158,9 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
         size_t i;
         for (i = rep ? 1 : 0; i < c->n; i++) {
             double grade = c->grade_rad ? c->grade_rad[i] : v->grade_rad;
-            int rc = lev_step_advance(m, &st, c->speed_mps[i], grade, dt, &step);
+            double amb = c->ambient_C ? c->ambient_C[i] : v->ambient_C;
+            int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb,
+                                          dt, &step);
             if (rc == LEV_E_INVALID) {
                 status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
                                   "sample %zu: speed %g m/s or grade %g rad "
@@ -166,6 +180,8 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
             row.charge_Ah += step.current_A * dt / 3600.0;
             row.battery_Wh += step.p_battery_W * dt / 3600.0;
             row.internal_Wh += pc * dt / 3600.0;
+            res->climate_Wh += step.p_climate_W * dt / 3600.0;
+            res->steps_temp_outside += (step.flags & LEV_F_TEMP_OUTSIDE) != 0;
 
             int outside = (step.flags & LEV_F_TRACE_MISS) &&
                           lev_outside_band(c, i, step.speed_mps,
@@ -237,7 +253,8 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
     double dsoc = o->soc0 - soc_from;
     res->recharge_time_h = dsoc > 0.0 ? v->capacity_Ah * dsoc / i_ch : 0.0;
     double term_J, loss_J;
-    recharge(v, soc_from, o->soc0, i_ch, &term_J, &loss_J);
+    recharge(v, soc_from, o->soc0, i_ch, st.battery_temp_C, &term_J, &loss_J);
+    res->battery_temp_end_C = v->thermal ? st.battery_temp_C : NAN;
     res->recharge_battery_Wh = term_J / 3600.0;
     res->recharge_loss_Wh = loss_J / 3600.0;
     res->mains_Wh = res->recharge_battery_Wh / o->charger_eff;

@@ -12,6 +12,7 @@ void lev_run_options_default(lev_run_options *o)
     o->band_speed_mps = 2.0 / 3.6;
     o->band_time_s = 1.0;
     o->stop_on_depletion = 1;
+    o->battery_temp0_C = NAN;
 }
 
 /* Cycle speed at time t (linear between samples, held outside). */
@@ -78,6 +79,7 @@ static inline void add_flags(lev_summary *s, unsigned f)
     s->n_regen_blocked += (f & LEV_F_REGEN_BLOCKED) != 0;
     s->n_map_outside += (f & LEV_F_MAP_OUTSIDE) != 0;
     s->n_stall += (f & LEV_F_STALL) != 0;
+    s->n_temp_outside += (f & LEV_F_TEMP_OUTSIDE) != 0;
 }
 
 int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
@@ -99,6 +101,11 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         return lev_fail(err, LEV_E_INVALID, "", 0, "soc0",
                         "initial SOC must be above the floor %g and at most "
                         "1, is %g", m->veh.soc_min, o->soc0);
+    if (!isnan(o->battery_temp0_C) &&
+        !(o->battery_temp0_C >= LEV_TEMP_MIN_C && o->battery_temp0_C <= LEV_TEMP_MAX_C))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "battery_temp0_C",
+                        "initial battery temperature %g °C is not one a road "
+                        "vehicle meets (-60 to 80 °C)", o->battery_temp0_C);
     if (!(isfinite(o->band_speed_mps) && o->band_speed_mps >= 0.0 &&
           o->band_time_s >= 0.0 && o->band_time_s <= 60.0))
         return lev_fail(err, LEV_E_INVALID, "", 0, "band",
@@ -110,7 +117,8 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
      * pointer that may alias the step being read). */
     double w_pos = 0, w_neg = 0, mm_pos = 0, mm_neg = 0, me_pos = 0, me_neg = 0;
     double b_pos = 0, b_neg = 0, chem = 0, chem_abs = 0, aux = 0;
-    double l_dl = 0, l_m = 0, l_inv = 0, l_b = 0, l_f = 0, amp = 0;
+    double l_dl = 0, l_m = 0, l_inv = 0, l_b = 0, l_f = 0, amp = 0, amp_soc = 0;
+    double clim = 0, amb_sum = 0, tb_min = 0, tb_max = 0;
     double dist = 0, dist_t = 0, def_max = 0, def_sum = 0, outside_n = 0;
     double pk_w = 0, pk_m = 0, pk_b = 0, mn_b = 0, pk_i = 0, pk_wm = 0;
     double ratio_sum = 0.0, w_inertia = 0.0, dv2 = 0.0, v_first = 0.0, v_last = 0.0;
@@ -119,6 +127,13 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
     memset(&acc, 0, sizeof acc);
     lev_state st;
     lev_state_init(m, &st, o->soc0);
+    /* the pack starts at the given temperature, else at the first ambient */
+    double amb0 = c->ambient_C ? c->ambient_C[0] : m->veh.ambient_C;
+    st.battery_temp_C = isnan(o->battery_temp0_C) ? amb0 : o->battery_temp0_C;
+    if (!(st.battery_temp_C >= LEV_TEMP_MIN_C && st.battery_temp_C <= LEV_TEMP_MAX_C))
+        st.battery_temp_C = m->veh.ambient_C; /* the step refuses the sample */
+    tb_min = tb_max = st.battery_temp_C;
+    double tb_start = st.battery_temp_C;
     const double dt = c->dt_s;
     const int mid = m->veh.speed_point == LEV_SPEED_MID;
     lev_step local;
@@ -127,14 +142,22 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
     for (size_t i = 0; i < c->n; i++) {
         lev_step *s = steps_out ? &steps_out[i] : &local;
         double grade = c->grade_rad ? c->grade_rad[i] : m->veh.grade_rad;
-        int rc = lev_step_advance(m, &st, c->speed_mps[i], grade, dt, s);
+        double amb = c->ambient_C ? c->ambient_C[i] : m->veh.ambient_C;
+        int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb, dt, s);
         if (rc == LEV_E_INVALID) {
-            status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
-                              "sample %zu: speed %g m/s or grade %g rad is "
-                              "not a finite, non-negative value",
-                              i + 1, c->speed_mps[i], grade);
+            if (!(amb >= LEV_TEMP_MIN_C && amb <= LEV_TEMP_MAX_C))
+                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "ambient_C",
+                                  "sample %zu: ambient %g °C is not one a road "
+                                  "vehicle meets (-60 to 80 °C)", i + 1, amb);
+            else
+                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
+                                  "sample %zu: speed %g m/s or grade %g rad is "
+                                  "not a finite, non-negative value",
+                                  i + 1, c->speed_mps[i], grade);
             break;
         }
+        tb_min = s->battery_temp_C < tb_min ? s->battery_temp_C : tb_min;
+        tb_max = s->battery_temp_C > tb_max ? s->battery_temp_C : tb_max;
         s->time_s = (double)i * dt;
         nsteps++;
         v_last = s->speed_mps;
@@ -169,6 +192,9 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         l_b += s->loss_battery_W;
         l_f += s->loss_friction_W;
         amp += s->current_A;
+        amp_soc += s->current_soc_A;
+        clim += s->p_climate_W;
+        amb_sum += s->ambient_C;
         dist += s->distance_m;
         w_inertia += s->f_inertia_N * s->distance_m;
         dv2 += s->accel_mps2 * s->accel_mps2;
@@ -270,8 +296,17 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
      * closure holds for C_at only */
     sum->mech_residual_J = m->has_inertia ? 0.0
         : w_inertia - sum->ke_change_J - sum->inertia_bias_J;
+    /* the charge the SOC counted (equal to charge_Ah without the thermal
+     * model; with it, Peukert's weighting and the capacity factor) */
+    sum->charge_soc_Ah = amp_soc * dt / 3600.0;
     sum->charge_residual_Ah =
-        sum->charge_Ah - sum->delta_soc * m->veh.capacity_Ah;
+        sum->charge_soc_Ah - sum->delta_soc * m->veh.capacity_Ah;
+    sum->e_climate_J = clim * dt;
+    sum->ambient_mean_C = nsteps > 1 ? amb_sum / (double)(nsteps - 1) : amb0;
+    sum->battery_temp_start_C = tb_start;
+    sum->battery_temp_end_C = st.battery_temp_C;
+    sum->battery_temp_min_C = tb_min;
+    sum->battery_temp_max_C = tb_max;
     sum->audit_residual_pct =
         chem_abs > 0.0 ? 100.0 * sum->audit_residual_J / (chem_abs * dt) : 0.0;
     return status;

@@ -178,6 +178,60 @@ void lev_build_li_ion_tables(lev_vehicle *v, int cells, double capacity_Ah,
     }
 }
 
+/* ---- temperature defaults (docs/temperature.md) ----------------------- */
+
+/* Temperature nodes of the default tables, °C. */
+static const double TEMP_NODES_C[8] = {-20, -10, 0, 10, 20, 30, 40, 50};
+
+/* Lead-acid (the thesis's 6-EVF-120 pack).  Capacity vs temperature: the
+ * shape of VRLA and flooded datasheet curves (about 0.6 %/K near room
+ * temperature, steeper in the cold), normalised to 20 °C.  Resistance: a
+ * rise of about 30 % at 0 °C and a doubling at -20 °C, the electrolyte's
+ * conductivity falling with temperature.  OCV: +0.2 mV/K per cell, 6
+ * cells per 12 V unit, the usual lead-acid temperature coefficient.
+ * Peukert k = 1.15 (lead-acid traction batteries: 1.1-1.3) against the
+ * 10-hour rate of table 2.1 (140 Ah at 14 A).  Thermal: the pack's 168 kg
+ * at 700 J/(kg K) (lead, acid and case) and 5 W/K to ambient (a closed
+ * battery box, a time constant of about 6.5 h).  All assumed, none
+ * measured. */
+static const double LA_CAP[8] = {0.60, 0.73, 0.85, 0.93, 1.00, 1.03, 1.06, 1.08};
+static const double LA_R[8] = {2.00, 1.60, 1.30, 1.12, 1.00, 0.92, 0.86, 0.82};
+
+/* Lithium-ion (NMC, the Twizy and Changchun packs).  Resistance: about
+ * 1.75 at 0 °C and 2.6 at -10 °C, an apparent activation energy near 20
+ * kJ/mol below 20 °C, flattening above it where the ohmic part dominates;
+ * capacity: 82 % at -10 °C, 90 % at 0 °C, 2 % more at 40 °C; OCV shift 0
+ * (entropic coefficients of some 0.1 mV/K per cell).  Assumed, shaped
+ * after published NMC cell data. */
+static const double LI_CAP[8] = {0.70, 0.82, 0.90, 0.96, 1.00, 1.01, 1.02, 1.02};
+static const double LI_R[8] = {4.00, 2.60, 1.75, 1.30, 1.00, 0.85, 0.77, 0.72};
+
+static void temperature_tables(lev_vehicle *v, const double *cap,
+                               const double *r, double ocv_V_per_K)
+{
+    v->capacity_factor_T.n = v->r_factor_T.n = v->ocv_shift_T.n = 8;
+    for (int i = 0; i < 8; i++) {
+        double t = TEMP_NODES_C[i];
+        v->capacity_factor_T.x[i] = v->r_factor_T.x[i] = v->ocv_shift_T.x[i] = t;
+        v->capacity_factor_T.y[i] = cap[i];
+        v->r_factor_T.y[i] = r[i];
+        v->ocv_shift_T.y[i] = ocv_V_per_K * (t - 20.0) + 0.0; /* no -0 */
+    }
+    v->battery_ocv_T.nx = v->battery_ocv_T.ny = 0;
+    v->battery_r_T.nx = v->battery_r_T.ny = 0;
+}
+
+/* The climate defaults of a vehicle without heating or air conditioning
+ * (the thesis's quadricycle, the Twizy: a demister fan at most, inside
+ * aux_power_W): comfort 21 °C, nothing drawn. */
+static void no_climate(lev_vehicle *v)
+{
+    v->comfort_C = 21.0;
+    v->climate_deadband_K = 4.0;
+    v->heating_WpK = v->heating_max_W = 0.0;
+    v->cooling_WpK = v->cooling_max_W = 0.0;
+}
+
 void lev_vehicle_default(lev_vehicle *v)
 {
     memset(v, 0, sizeof *v);
@@ -231,6 +285,19 @@ void lev_vehicle_default(lev_vehicle *v)
     lev_build_motor_curve(v);
     lev_build_motor_eff_map(v);
     lev_build_battery_tables(v, 6, 12.0, 0.0045); /* table 2.1 */
+
+    /* temperature: off, as in the thesis; the values below act with
+     * thermal = 1 (docs/temperature.md says where each comes from) */
+    v->thermal = 0;
+    v->ambient_C = 20.0;              /* the test's 20 °C, section 5.2     */
+    temperature_tables(v, LA_CAP, LA_R, 6 * 6 * 0.0002);
+    v->peukert_exponent = 1.15;
+    v->peukert_ref_A = 140.0 / 10.0;  /* 10-hour rate, table 2.1           */
+    v->battery_mass_kg = 6 * 28.0;    /* table 2.1                         */
+    v->battery_cp_JpkgK = 700.0;
+    v->battery_ua_WpK = 5.0;
+    v->battery_ua_cabin_WpK = 0.0;
+    no_climate(v);
 }
 
 static const char *const PRESETS[] = {"quadricycle", "quadricycle-initial",
@@ -277,6 +344,16 @@ static void preset_twizy(lev_vehicle *v)
     /* 15 mOhm: fitted on the 17 RSK trips (docs/validation.md); the
      * first guess, 60 mOhm, drained the simulated pack 12 points too fast */
     lev_build_li_ion_tables(v, 16, 106.0, 0.015);
+    /* temperature: an NMC pack of about 60 kg (6.1 kWh at ~100 Wh/kg
+     * including its case), 1000 J/(kg K), passively cooled (5 W/K); no
+     * heating or air conditioning (the Twizy has neither) */
+    temperature_tables(v, LI_CAP, LI_R, 0.0);
+    v->peukert_exponent = 1.0;
+    v->peukert_ref_A = 106.0;
+    v->battery_mass_kg = 60.0;
+    v->battery_cp_JpkgK = 1000.0;
+    v->battery_ua_WpK = 5.0;
+    no_climate(v);
 }
 
 /* Changchun BEV (logs of Yuan et al. 2024).  Published: chassis-dyno road
@@ -319,6 +396,24 @@ static void preset_changchun(lev_vehicle *v)
     v->aux_power_W = 400.0;
     v->capacity_Ah = 150.0;
     lev_build_li_ion_tables(v, 96, 150.0, 0.10);
+    /* temperature: a 57.6 kWh NMC pack of about 400 kg at 1000 J/(kg K),
+     * 10 W/K to ambient; cabin heating by a PTC heater (COP 1) of 150 W
+     * per kelvin below 19 °C up to 5 kW, air conditioning (COP ~2.5) of
+     * 60 W per kelvin above 23 °C up to 2.5 kW: a mid-size car's cabin
+     * loss of ~150 W/K (assumed; calibrated on the Changchun logs in
+     * docs/temperature.md) */
+    temperature_tables(v, LI_CAP, LI_R, 0.0);
+    v->peukert_exponent = 1.0;
+    v->peukert_ref_A = 150.0;
+    v->battery_mass_kg = 400.0;
+    v->battery_cp_JpkgK = 1000.0;
+    v->battery_ua_WpK = 10.0;
+    v->comfort_C = 21.0;
+    v->climate_deadband_K = 4.0;
+    v->heating_WpK = 150.0;
+    v->heating_max_W = 5000.0;
+    v->cooling_WpK = 60.0;
+    v->cooling_max_W = 2500.0;
 }
 
 int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err)
@@ -395,6 +490,59 @@ static void table_range(checker *c, const char *field, const double *z, int n,
             bad(c, field, fmt, z[i]);
         }
     }
+}
+
+static void temperature(checker *c, const char *field, double t)
+{
+    if (!(isfinite(t) && t >= LEV_TEMP_MIN_C && t <= LEV_TEMP_MAX_C))
+        bad(c, field, "%g °C is not a temperature a road vehicle meets "
+            "(-60 to 80 °C)", t);
+}
+
+/* A 1-D table over temperature: empty (not used), one node (a constant) or
+ * an increasing axis within the temperature limits, values in lo..hi. */
+static void temp_axis_table(checker *c, const char *field, const lev_table1 *t,
+                            double lo, double hi, const char *what,
+                            lev_error *err)
+{
+    if (c->status || t->n == 0)
+        return;
+    if (t->n > 1 && lev_table1_check(t, field, err)) {
+        c->status = LEV_E_INVALID;
+        return;
+    }
+    if (t->n < 0 || t->n > LEV_TABLE1_MAX) {
+        bad(c, field, "has %g nodes", t->n);
+        return;
+    }
+    for (int i = 0; i < t->n && !c->status; i++)
+        if (!(t->x[i] >= LEV_TEMP_MIN_C && t->x[i] <= LEV_TEMP_MAX_C)) {
+            char fmt[160];
+            snprintf(fmt, sizeof fmt, "temperature node %d is %%g °C, outside "
+                     "-60 to 80 °C", i + 1);
+            bad(c, field, fmt, t->x[i]);
+        }
+    table_range(c, field, t->y, t->n, lo, hi, what);
+}
+
+/* A 2-D table over (SOC, temperature): empty or checked like every map,
+ * SOC within 0..1, temperatures within the limits. */
+static void temp_map(checker *c, const char *field, const lev_table2 *t,
+                     double lo, double hi, const char *what, lev_error *err)
+{
+    if (c->status || (t->nx == 0 && t->ny == 0))
+        return;
+    if (lev_table2_check(t, field, err)) {
+        c->status = LEV_E_INVALID;
+        return;
+    }
+    if (!(t->x[0] >= 0.0 && t->x[t->nx - 1] <= 1.0))
+        bad(c, field, "the SOC axis must lie within 0 .. 1, starts at %g",
+            t->x[0]);
+    if (!c->status && !(t->y[0] >= LEV_TEMP_MIN_C && t->y[t->ny - 1] <= LEV_TEMP_MAX_C))
+        bad(c, field, "the temperature axis must lie within -60 .. 80 °C, "
+            "starts at %g", t->y[0]);
+    table_range(c, field, t->z, t->nx * t->ny, lo, hi, what);
 }
 
 int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
@@ -538,6 +686,39 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
             bad(&c, "aux.power_W", fmt, v->aux_power_W / v->inverter_eff);
         }
     }
+
+    /* temperature */
+    if (v->thermal != 0 && v->thermal != 1)
+        bad(&c, "thermal.enabled", "must be 0 or 1, is %g", v->thermal);
+    temperature(&c, "thermal.ambient_C", v->ambient_C);
+    temp_axis_table(&c, "thermal.ocv_shift_V", &v->ocv_shift_T, -1e3, 1e3,
+                    "an OCV shift must be within +-1000 V", err);
+    temp_axis_table(&c, "thermal.r_factor", &v->r_factor_T, 1e-3, 1e3,
+                    "a resistance factor must be from 0.001 to 1000", err);
+    temp_axis_table(&c, "thermal.capacity_factor", &v->capacity_factor_T, 1e-3,
+                    2.0, "a capacity factor must be from 0.001 to 2", err);
+    temp_map(&c, "thermal.ocv_V", &v->battery_ocv_T, 1e-3, 1e5,
+             "an open-circuit voltage must be above 0", err);
+    temp_map(&c, "thermal.r_ohm", &v->battery_r_T, 1e-9, 1e3,
+             "a resistance must be above 0", err);
+    if (!(isfinite(v->peukert_exponent) && v->peukert_exponent >= 1.0 &&
+          v->peukert_exponent <= 2.0))
+        bad(&c, "thermal.peukert_exponent", "must be from 1 (none) to 2, is %g",
+            v->peukert_exponent);
+    positive(&c, "thermal.peukert_ref_A", v->peukert_ref_A);
+    positive(&c, "thermal.battery_mass_kg", v->battery_mass_kg);
+    positive(&c, "thermal.battery_cp_J_per_kgK", v->battery_cp_JpkgK);
+    nonneg(&c, "thermal.battery_ua_W_per_K", v->battery_ua_WpK);
+    nonneg(&c, "thermal.battery_ua_cabin_W_per_K", v->battery_ua_cabin_WpK);
+    temperature(&c, "thermal.comfort_C", v->comfort_C);
+    if (!(isfinite(v->climate_deadband_K) && v->climate_deadband_K >= 0.0 &&
+          v->climate_deadband_K <= 40.0))
+        bad(&c, "thermal.deadband_K", "must be from 0 to 40 K, is %g",
+            v->climate_deadband_K);
+    nonneg(&c, "thermal.heating_W_per_K", v->heating_WpK);
+    nonneg(&c, "thermal.heating_max_W", v->heating_max_W);
+    nonneg(&c, "thermal.cooling_W_per_K", v->cooling_WpK);
+    nonneg(&c, "thermal.cooling_max_W", v->cooling_max_W);
 
     if (c.status && err && file && *file && !err->file[0]) {
         /* table checks do not know the file; add it */

@@ -40,12 +40,12 @@
 
 enum section {
     S_VEHICLE, S_ENVIRONMENT, S_DRIVELINE, S_GEARBOX, S_MOTOR, S_INVERTER,
-    S_AUX, S_BATTERY, S_MODEL, S_COUNT
+    S_AUX, S_BATTERY, S_THERMAL, S_MODEL, S_COUNT
 };
 
 static const char *const SECTION_NAMES[S_COUNT] = {
-    "vehicle", "environment", "driveline", "gearbox",
-    "motor",   "inverter",    "aux",       "battery", "model"};
+    "vehicle", "environment", "driveline", "gearbox", "motor",
+    "inverter", "aux",        "battery",   "thermal", "model"};
 
 enum key_id {
     /* [vehicle] */
@@ -70,6 +70,12 @@ enum key_id {
     /* [battery] */
     K_CAP, K_UNITS, K_UNIT_OCV, K_UNIT_R, K_UNIT_MASS, K_SOC_OCV, K_OCV,
     K_SOC_R, K_R, K_SOC_MIN, K_SOC_MAX,
+    /* [thermal] */
+    K_TH_ENABLED, K_TH_AMBIENT, K_TH_TEMP, K_TH_OCV_SHIFT, K_TH_R_FACTOR,
+    K_TH_CAP_FACTOR, K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_OCV, K_TH_R,
+    K_TH_PEUKERT_K, K_TH_PEUKERT_H, K_TH_PEUKERT_A, K_TH_MASS, K_TH_CP,
+    K_TH_UA, K_TH_UA_CABIN, K_TH_COMFORT, K_TH_DEADBAND, K_TH_HEAT,
+    K_TH_HEAT_MAX, K_TH_COOL, K_TH_COOL_MAX,
     /* [model] */
     K_SPEED_POINT,
     K_COUNT
@@ -86,23 +92,40 @@ enum action {
     A_ROAD_LOAD,
     A_T1X, A_T1Y,           /* axis / values of 1-D table `tab`   */
     A_T2X, A_T2Y, A_T2Z,    /* axes / values of 2-D table `tab`   */
-    A_T2FILE                /* 2-D table `tab` from a CSV file    */
+    A_T2FILE,               /* 2-D table `tab` from a CSV file    */
+    A_TEMP_AXIS             /* thermal.temp_C: the axis of every 1-D
+                               temperature table given with it    */
 };
 
 enum conversion { C_NONE, C_KMH, C_RPM, C_PCT, C_DEG, C_PER_KMH, C_PER_KMH2 };
 
-enum table1 { T1_GEAR_EFF, T1_MOTOR_PEAK, T1_OCV, T1_R, T1_COUNT };
-enum table2 { T2_CVT, T2_MOTOR_EFF, T2_COUNT };
+/* The temperature tables of [thermal] come after the others: the three
+ * 1-D tables share one axis key (temp_C), the two maps one pair of axis
+ * keys (map_soc, map_temp_C) and have no map file. */
+enum table1 {
+    T1_GEAR_EFF, T1_MOTOR_PEAK, T1_OCV, T1_R,
+    T1_OCV_SHIFT, T1_R_FACTOR, T1_CAP_FACTOR, T1_COUNT
+};
+enum table2 {
+    T2_CVT, T2_MOTOR_EFF,
+    T2_WITH_FILE,            /* the maps before it may come from a file */
+    T2_OCV_T = T2_WITH_FILE, T2_R_T, T2_COUNT
+};
 
-/* keys of each table: axis, values (1-D); x, y, z, file (2-D) */
+/* keys of each table: axis, values (1-D); x, y, z, file (2-D; -1: none) */
 static const int T1_KEYS[T1_COUNT][2] = {
     {K_GB_EFF_RATIO, K_GB_EFF},
     {K_M_CURVE_W, K_M_CURVE_T},
     {K_SOC_OCV, K_OCV},
-    {K_SOC_R, K_R}};
+    {K_SOC_R, K_R},
+    {K_TH_TEMP, K_TH_OCV_SHIFT},
+    {K_TH_TEMP, K_TH_R_FACTOR},
+    {K_TH_TEMP, K_TH_CAP_FACTOR}};
 static const int T2_KEYS[T2_COUNT][4] = {
     {K_MAP_SPEED, K_MAP_POWER, K_MAP_RATIO, K_MAP_FILE},
-    {K_M_EFF_T, K_M_EFF_W, K_M_EFF, K_M_EFF_FILE}};
+    {K_M_EFF_T, K_M_EFF_W, K_M_EFF, K_M_EFF_FILE},
+    {K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_OCV, -1},
+    {K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_R, -1}};
 
 /* range flags: the value must lie in lo..hi, ends open or closed */
 #define R_LO 1u
@@ -125,6 +148,7 @@ typedef struct key_spec {
 #define GE0 0.0, 0.0, R_LO
 #define FRAC 0.0, 1.0, R_LO | R_LO_OPEN | R_HI
 #define UNIT 0.0, 1.0, R_LO | R_HI
+#define TEMP LEV_TEMP_MIN_C, LEV_TEMP_MAX_C, R_LO | R_HI
 
 static const key_spec KEYS[K_COUNT] = {
     [K_NAME] = {S_VEHICLE, T_STR, A_NAME, C_NONE, 0, "name", 0, ANY},
@@ -247,6 +271,55 @@ static const key_spec KEYS[K_COUNT] = {
     [K_SOC_MIN] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "soc_min", OFF(soc_min),
                    0.0, 1.0, R_LO | R_HI | R_HI_OPEN},
     [K_SOC_MAX] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "soc_max", OFF(soc_max), FRAC},
+
+    /* [thermal]: the ranges are those of lev_vehicle_check, so that a bad
+     * value is refused on its line */
+    [K_TH_ENABLED] = {S_THERMAL, T_INT, A_INT, C_NONE, 0, "enabled", OFF(thermal),
+                      0.0, 1.0, R_LO | R_HI},
+    [K_TH_AMBIENT] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "ambient_C",
+                      OFF(ambient_C), TEMP},
+    [K_TH_TEMP] = {S_THERMAL, T_ARR1, A_TEMP_AXIS, C_NONE, 0, "temp_C", 0,
+                   LEV_TEMP_MIN_C, LEV_TEMP_MAX_C, R_LO | R_HI | R_AXIS},
+    [K_TH_OCV_SHIFT] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_OCV_SHIFT,
+                        "ocv_shift_V", 0, -1e3, 1e3, R_LO | R_HI},
+    [K_TH_R_FACTOR] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_R_FACTOR, "r_factor",
+                       0, 1e-3, 1e3, R_LO | R_HI},
+    [K_TH_CAP_FACTOR] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_CAP_FACTOR,
+                         "capacity_factor", 0, 1e-3, 2.0, R_LO | R_HI},
+    [K_TH_MAP_SOC] = {S_THERMAL, T_ARR1, A_T2X, C_NONE, T2_OCV_T, "map_soc", 0,
+                      0.0, 1.0, R_LO | R_HI | R_AXIS},
+    [K_TH_MAP_TEMP] = {S_THERMAL, T_ARR1, A_T2Y, C_NONE, T2_OCV_T, "map_temp_C",
+                       0, LEV_TEMP_MIN_C, LEV_TEMP_MAX_C, R_LO | R_HI | R_AXIS},
+    [K_TH_OCV] = {S_THERMAL, T_ARR2, A_T2Z, C_NONE, T2_OCV_T, "ocv_V", 0,
+                  1e-3, 1e5, R_LO | R_HI},
+    [K_TH_R] = {S_THERMAL, T_ARR2, A_T2Z, C_NONE, T2_R_T, "r_ohm", 0,
+                1e-9, 1e3, R_LO | R_HI},
+    [K_TH_PEUKERT_K] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "peukert_exponent",
+                        OFF(peukert_exponent), 1.0, 2.0, R_LO | R_HI},
+    [K_TH_PEUKERT_H] = {S_THERMAL, T_NUM, A_LOCAL, C_NONE, 0,
+                        "peukert_rated_hours", 0, GT0},
+    [K_TH_PEUKERT_A] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "peukert_ref_A",
+                        OFF(peukert_ref_A), GT0},
+    [K_TH_MASS] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "battery_mass_kg",
+                   OFF(battery_mass_kg), GT0},
+    [K_TH_CP] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "battery_cp_J_per_kgK",
+                 OFF(battery_cp_JpkgK), GT0},
+    [K_TH_UA] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "battery_ua_W_per_K",
+                 OFF(battery_ua_WpK), GE0},
+    [K_TH_UA_CABIN] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0,
+                       "battery_ua_cabin_W_per_K", OFF(battery_ua_cabin_WpK), GE0},
+    [K_TH_COMFORT] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "comfort_C",
+                      OFF(comfort_C), TEMP},
+    [K_TH_DEADBAND] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "deadband_K",
+                       OFF(climate_deadband_K), 0.0, 40.0, R_LO | R_HI},
+    [K_TH_HEAT] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "heating_W_per_K",
+                   OFF(heating_WpK), GE0},
+    [K_TH_HEAT_MAX] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "heating_max_W",
+                       OFF(heating_max_W), GE0},
+    [K_TH_COOL] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "cooling_W_per_K",
+                   OFF(cooling_WpK), GE0},
+    [K_TH_COOL_MAX] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "cooling_max_W",
+                       OFF(cooling_max_W), GE0},
 };
 
 /* ------------------------------------------------------------------ */
@@ -510,11 +583,13 @@ static int unknown_section(ctx *c, int line, const char *name)
         return fail_at(c, LEV_E_UNKNOWN, line, "",
                        "unknown section [%s]; did you mean [%s]?", name,
                        SECTION_NAMES[best]);
+    char list[200] = "";
+    size_t used = 0;
+    for (int s = 0; s < S_COUNT && used < sizeof list; s++)
+        used += (size_t)snprintf(list + used, sizeof list - used, "%s[%s]",
+                                 s ? ", " : "", SECTION_NAMES[s]);
     return fail_at(c, LEV_E_UNKNOWN, line, "",
-                   "unknown section [%s] (sections: [vehicle], "
-                   "[environment], [driveline], [gearbox], [motor], "
-                   "[inverter], [aux], [battery], [model])",
-                   name);
+                   "unknown section [%s] (sections: %s)", name, list);
 }
 
 /* ------------------------------------------------------------------ */
@@ -996,13 +1071,21 @@ static lev_table1 *table1_of(lev_vehicle *v, int t)
     case T1_GEAR_EFF: return &v->gearbox_eff;
     case T1_MOTOR_PEAK: return &v->motor_peak_torque;
     case T1_OCV: return &v->battery_ocv;
-    default: return &v->battery_r;
+    case T1_R: return &v->battery_r;
+    case T1_OCV_SHIFT: return &v->ocv_shift_T;
+    case T1_R_FACTOR: return &v->r_factor_T;
+    default: return &v->capacity_factor_T;
     }
 }
 
 static lev_table2 *table2_of(lev_vehicle *v, int t)
 {
-    return t == T2_CVT ? &v->cvt_map : &v->motor_eff;
+    switch (t) {
+    case T2_CVT: return &v->cvt_map;
+    case T2_MOTOR_EFF: return &v->motor_eff;
+    case T2_OCV_T: return &v->battery_ocv_T;
+    default: return &v->battery_r_T;
+    }
 }
 
 static int parse_digits(const char **pp, double *x)
@@ -1305,12 +1388,22 @@ static int apply(ctx *c, int key, int line)
             return failk(c, LEV_E_RANGE, v->dline[LEV_TABLE2_MAX], key,
                          "too many values: at most %d on a map axis",
                          LEV_TABLE2_MAX);
-        if (k->act == A_T2X) {
-            memcpy(c->t2[k->tab].x, v->d, (size_t)v->n * sizeof(double));
-            c->t2_nx[k->tab] = v->n;
-        } else {
-            memcpy(c->t2[k->tab].y, v->d, (size_t)v->n * sizeof(double));
-            c->t2_ny[k->tab] = v->n;
+        /* the two thermal maps share their axes: map_soc and map_temp_C
+         * go to both */
+        for (int t = k->tab; t <= (k->tab == T2_OCV_T ? T2_R_T : k->tab); t++) {
+            if (k->act == A_T2X) {
+                memcpy(c->t2[t].x, v->d, (size_t)v->n * sizeof(double));
+                c->t2_nx[t] = v->n;
+            } else {
+                memcpy(c->t2[t].y, v->d, (size_t)v->n * sizeof(double));
+                c->t2_ny[t] = v->n;
+            }
+        }
+        break;
+    case A_TEMP_AXIS:
+        for (int t = T1_OCV_SHIFT; t <= T1_CAP_FACTOR; t++) {
+            memcpy(c->t1[t].x, v->d, (size_t)v->n * sizeof(double));
+            c->t1_nx[t] = v->n;
         }
         break;
     case A_T2Z:
@@ -1378,9 +1471,12 @@ static int check_conflicts(ctx *c)
         (st = conflict(c, K_M_MAX_RPM, K_M_MAX_RADPS)) ||
         (st = conflict(c, K_GB_RATIO, K_GB_RMIN)) ||
         (st = conflict(c, K_GB_RATIO, K_GB_RMAX)) ||
-        (st = conflict(c, K_GB_RATIO, K_GB_COUNT)))
+        (st = conflict(c, K_GB_RATIO, K_GB_COUNT)) ||
+        (st = conflict(c, K_TH_OCV_SHIFT, K_TH_OCV)) ||
+        (st = conflict(c, K_TH_R_FACTOR, K_TH_R)) ||
+        (st = conflict(c, K_TH_PEUKERT_H, K_TH_PEUKERT_A)))
         return st;
-    for (int t = 0; t < T2_COUNT; t++)
+    for (int t = 0; t < T2_WITH_FILE; t++)
         for (int i = 0; i < 3; i++)
             if ((st = conflict(c, T2_KEYS[t][3], T2_KEYS[t][i])))
                 return st;
@@ -1477,6 +1573,15 @@ static void derive_values(ctx *c)
     if (c->given[K_GB_RATIO]) {
         w->ratio_min = w->ratio_max = c->num[K_GB_RATIO];
         w->ratio_count = 1;
+    }
+
+    /* after the whole file: the capacity may come later than the hours */
+    if (c->given[K_TH_PEUKERT_H]) {
+        double hours = c->num[K_TH_PEUKERT_H];
+        w->peukert_ref_A = w->capacity_Ah / hours;
+        note(c, "peukert_ref_A = %g Ah / %g h = %g A (derived from "
+                "capacity_Ah and peukert_rated_hours)",
+             w->capacity_Ah, hours, w->peukert_ref_A);
     }
 }
 
@@ -1576,9 +1681,157 @@ static int table1_given(const ctx *c, int t)
 static int table2_given(const ctx *c, int t)
 {
     for (int i = 0; i < 4; i++)
-        if (c->given[T2_KEYS[t][i]])
+        if (T2_KEYS[t][i] >= 0 && c->given[T2_KEYS[t][i]])
             return 1;
     return 0;
+}
+
+/* With --set one key comes alone: say so where a key needs another. */
+static const char *set_hint(const ctx *c)
+{
+    return c->set_mode ? "; with --set it cannot be given alone: give the "
+                         "[thermal] tables in a vehicle file"
+                       : "";
+}
+
+/* [thermal] ocv_shift_V, r_factor, capacity_factor over the one axis
+ * temp_C: every table given takes temp_C (and must have its length), a
+ * table not given is left as it is.  The separable OCV or R table given
+ * replaces the full map of the same quantity (the map is cleared), so that
+ * the later source (file over base, --set over file) decides. */
+static int thermal_tables(ctx *c)
+{
+    lev_vehicle *w = &c->work;
+    int gx = c->given[K_TH_TEMP], any = 0;
+    for (int t = T1_OCV_SHIFT; t <= T1_CAP_FACTOR; t++) {
+        int ky = T1_KEYS[t][1];
+        if (!c->given[ky])
+            continue;
+        any = 1;
+        if (!gx)
+            return failk(c, LEV_E_INVALID, c->line[ky], ky,
+                         "needs its temperature axis: give temp_C = [...] "
+                         "too, with as many values (%d)%s",
+                         c->t1_ny[t], set_hint(c));
+        if (c->t1_ny[t] != c->t1_nx[t])
+            return failk(c, LEV_E_INVALID, c->line[ky], ky,
+                         "has %d values but temp_C (line %d) has %d",
+                         c->t1_ny[t], c->line[K_TH_TEMP], c->t1_nx[t]);
+    }
+    if (gx && !any)
+        return failk(c, LEV_E_INVALID, c->line[K_TH_TEMP], K_TH_TEMP,
+                     "is the axis of ocv_shift_V, r_factor and "
+                     "capacity_factor: give at least one of them with it%s",
+                     set_hint(c));
+    for (int t = T1_OCV_SHIFT; t <= T1_CAP_FACTOR; t++) {
+        if (!c->given[T1_KEYS[t][1]])
+            continue;
+        lev_table1 out;
+        memset(&out, 0, sizeof out);
+        out.n = c->t1_nx[t];
+        memcpy(out.x, c->t1[t].x, (size_t)out.n * sizeof(double));
+        memcpy(out.y, c->t1[t].y, (size_t)out.n * sizeof(double));
+        *table1_of(w, t) = out;
+    }
+    if (c->given[K_TH_OCV_SHIFT])
+        memset(&w->battery_ocv_T, 0, sizeof w->battery_ocv_T);
+    if (c->given[K_TH_R_FACTOR])
+        memset(&w->battery_r_T, 0, sizeof w->battery_r_T);
+    return LEV_OK;
+}
+
+/* [thermal] maps ocv_V and r_ohm over the shared axes map_soc (rows) and
+ * map_temp_C (columns).  A map given without an axis takes that axis from
+ * the current map of the same quantity, else from the other current map;
+ * axes given apply to both maps, so a current map not given must fit them
+ * (it keeps its values on the new axes).  A map given clears the separable
+ * table it replaces. */
+static int thermal_maps(ctx *c)
+{
+    lev_vehicle *w = &c->work;
+    const int kx = K_TH_MAP_SOC, ky = K_TH_MAP_TEMP;
+    int gx = c->given[kx], gy = c->given[ky];
+    int gz[2] = {c->given[K_TH_OCV], c->given[K_TH_R]};
+    if (!gx && !gy && !gz[0] && !gz[1])
+        return LEV_OK;
+    lev_table2 *dst[2] = {table2_of(w, T2_OCV_T), table2_of(w, T2_R_T)};
+    if (!gz[0] && !gz[1] && dst[0]->nx == 0 && dst[1]->nx == 0) {
+        static const int AXES[2] = {K_TH_MAP_SOC, K_TH_MAP_TEMP};
+        int k = first_given(c, AXES, 2);
+        return failk(c, LEV_E_INVALID, c->line[k], k,
+                     "is an axis of the maps ocv_V and r_ohm: give at least "
+                     "one of them with it%s",
+                     set_hint(c));
+    }
+    lev_table2 *out = &c->tmp2;
+    for (int m = 0; m < 2; m++) {
+        int t = T2_OCV_T + m, kz = T2_KEYS[t][2];
+        const lev_table2 *part = &c->t2[t];
+        const lev_table2 *cur = dst[m]->nx > 0       ? dst[m]
+                                : dst[1 - m]->nx > 0 ? dst[1 - m]
+                                                     : NULL;
+        int rows, cols;
+        if (gz[m]) {
+            rows = c->t2_rows[t];
+            cols = c->t2_cols[t];
+        } else if (dst[m]->nx > 0 && (gx || gy)) {
+            rows = dst[m]->nx;
+            cols = dst[m]->ny;
+        } else {
+            continue;
+        }
+        if (gx && c->t2_nx[t] != rows) {
+            if (gz[m])
+                return failk(c, LEV_E_INVALID, c->line[kx], kx,
+                             "has %d values but %s (line %d) has %d rows",
+                             c->t2_nx[t], KEYS[kz].key, c->line[kz], rows);
+            return failk(c, LEV_E_INVALID, c->line[kx], kx,
+                         "has %d values but the current %s map has %d rows: "
+                         "give %s too",
+                         c->t2_nx[t], KEYS[kz].key, rows, KEYS[kz].key);
+        }
+        if (gy && c->t2_ny[t] != cols) {
+            if (gz[m])
+                return failk(c, LEV_E_INVALID, c->line[ky], ky,
+                             "has %d values but %s (line %d) has %d columns",
+                             c->t2_ny[t], KEYS[kz].key, c->line[kz], cols);
+            return failk(c, LEV_E_INVALID, c->line[ky], ky,
+                         "has %d values but the current %s map has %d "
+                         "columns: give %s too",
+                         c->t2_ny[t], KEYS[kz].key, cols, KEYS[kz].key);
+        }
+        if ((!gx || !gy) && !cur)
+            return failk(c, LEV_E_INVALID, c->line[kz], kz,
+                         "has no current map to take its %s from: give %s "
+                         "too%s",
+                         !gx ? "SOC axis" : "temperature axis",
+                         !gx ? KEYS[kx].key : KEYS[ky].key, set_hint(c));
+        if (!gx && cur->nx != rows)
+            return failk(c, LEV_E_INVALID, c->line[kz], kz,
+                         "has %d rows but the current map_soc has %d values: "
+                         "give map_soc too",
+                         rows, cur->nx);
+        if (!gy && cur->ny != cols)
+            return failk(c, LEV_E_INVALID, c->line[kz], kz,
+                         "has %d columns but the current map_temp_C has %d "
+                         "values: give map_temp_C too",
+                         cols, cur->ny);
+        memset(out, 0, sizeof *out);
+        out->nx = rows;
+        out->ny = cols;
+        for (int i = 0; i < rows; i++)
+            out->x[i] = gx ? part->x[i] : cur->x[i];
+        for (int j = 0; j < cols; j++)
+            out->y[j] = gy ? part->y[j] : cur->y[j];
+        for (int i = 0; i < rows * cols; i++)
+            out->z[i] = gz[m] ? part->z[i] : dst[m]->z[i];
+        *dst[m] = *out;
+    }
+    if (gz[0])
+        memset(&w->ocv_shift_T, 0, sizeof w->ocv_shift_T);
+    if (gz[1])
+        memset(&w->r_factor_T, 0, sizeof w->r_factor_T);
+    return LEV_OK;
 }
 
 static int build_tables(ctx *c)
@@ -1587,7 +1840,7 @@ static int build_tables(ctx *c)
     const lev_vehicle *b = c->base;
     lev_vehicle_derived *der = c->der;
     int st;
-    for (int t = 0; t < T2_COUNT; t++)
+    for (int t = 0; t < T2_WITH_FILE; t++)
         if ((st = assemble_table2(c, t)))
             return st;
     if ((st = assemble_table1(c, T1_GEAR_EFF)) ||
@@ -1676,6 +1929,10 @@ static int build_tables(ctx *c)
         }
     }
     if ((st = assemble_table1(c, T1_OCV)) || (st = assemble_table1(c, T1_R)))
+        return st;
+    /* the separable tables first: giving one clears the map it replaces,
+     * which the maps' axes must then not be fitted to */
+    if ((st = thermal_tables(c)) || (st = thermal_maps(c)))
         return st;
     return LEV_OK;
 }
@@ -2131,6 +2388,218 @@ static void put_map(wbuf *w, const char *key, const lev_table2 *t,
     wput(w, "]\n");
 }
 
+/* ---- [thermal] tables --------------------------------------------- */
+
+/* The interval of axis ax (n nodes) holding x: the nodes i0, i1 and the
+ * weight f of i1.  At a node, or outside the axis (held), i0 = i1 and f =
+ * 0, so that a table read at its own nodes gives its values exactly. */
+static void axis_weight(const double *ax, int n, double x, int *i0, int *i1,
+                        double *f)
+{
+    *f = 0.0;
+    if (n <= 1 || !(x > ax[0])) {
+        *i0 = *i1 = 0;
+        return;
+    }
+    if (!(x < ax[n - 1])) {
+        *i0 = *i1 = n - 1;
+        return;
+    }
+    int i = 0;
+    while (i + 1 < n - 1 && ax[i + 1] <= x)
+        i++;
+    *i0 = *i1 = i;
+    if (x != ax[i]) {
+        *i1 = i + 1;
+        *f = (x - ax[i]) / (ax[i + 1] - ax[i]);
+    }
+}
+
+static double lerp(double a, double b, double f)
+{
+    return f == 0.0 ? a : a + (b - a) * f;
+}
+
+static double table1_at(const lev_table1 *t, double x)
+{
+    int i0, i1;
+    double f;
+    axis_weight(t->x, t->n, x, &i0, &i1, &f);
+    return lerp(t->y[i0], t->y[i1], f);
+}
+
+static double table2_at(const lev_table2 *t, double x, double y)
+{
+    int i0, i1, j0, j1;
+    double f, g;
+    axis_weight(t->x, t->nx, x, &i0, &i1, &f);
+    axis_weight(t->y, t->ny, y, &j0, &j1, &g);
+    const double *z = t->z;
+    int ny = t->ny;
+    return lerp(lerp(z[i0 * ny + j0], z[i0 * ny + j1], g),
+                lerp(z[i1 * ny + j0], z[i1 * ny + j1], g), f);
+}
+
+static int same_axis(const double *a, int na, const double *b, int nb)
+{
+    if (na != nb)
+        return 0;
+    for (int i = 0; i < na; i++)
+        if (!(a[i] == b[i]))
+            return 0;
+    return 1;
+}
+
+/* a (na nodes) becomes the union of a and b, both increasing; 0 when it
+ * would have more than max nodes (a is then unchanged). */
+static int axis_union(double *a, int *na, const double *b, int nb, int max)
+{
+    double u[LEV_TABLE1_MAX];
+    int i = 0, j = 0, n = 0;
+    while (i < *na || j < nb) {
+        double x;
+        if (j >= nb || (i < *na && a[i] < b[j]))
+            x = a[i++];
+        else if (i >= *na || b[j] < a[i])
+            x = b[j++];
+        else {
+            x = a[i++];
+            j++;
+        }
+        if (n == max)
+            return 0;
+        u[n++] = x;
+    }
+    memcpy(a, u, (size_t)n * sizeof(double));
+    *na = n;
+    return 1;
+}
+
+static int map_present(const lev_table2 *t)
+{
+    return t->nx > 0 && t->ny > 0 && t->nx <= LEV_TABLE2_MAX &&
+           t->ny <= LEV_TABLE2_MAX;
+}
+
+static int table1_nodes(const lev_table1 *t)
+{
+    return t->n < 0 ? 0 : t->n > LEV_TABLE1_MAX ? LEV_TABLE1_MAX : t->n;
+}
+
+/* temp_C and the separable tables (each but the ones a map replaces).  The
+ * file has one temperature axis: tables on one axis are written as they
+ * are; tables on different axes are written at the union of their nodes,
+ * which gives the same piecewise-linear curves (values at each table's own
+ * nodes exactly).  An empty table (shift 0, factor 1) is written as that
+ * constant. */
+static void put_thermal_tables(wbuf *w, const lev_vehicle *v)
+{
+    const struct {
+        const char *key;
+        const lev_table1 *t;
+        double none;
+        int write;
+    } tab[3] = {
+        {"ocv_shift_V", &v->ocv_shift_T, 0.0, !map_present(&v->battery_ocv_T)},
+        {"r_factor", &v->r_factor_T, 1.0, !map_present(&v->battery_r_T)},
+        {"capacity_factor", &v->capacity_factor_T, 1.0, 1}};
+    double axis[LEV_TABLE1_MAX];
+    int n = 0, merged = 0, lossy = 0, widest = -1;
+    for (int k = 0; k < 3; k++) {
+        int nk = table1_nodes(tab[k].t);
+        if (!tab[k].write || nk == 0)
+            continue;
+        if (widest < 0 || nk > table1_nodes(tab[widest].t))
+            widest = k;
+        if (n == 0) {
+            memcpy(axis, tab[k].t->x, (size_t)nk * sizeof(double));
+            n = nk;
+        } else if (!same_axis(axis, n, tab[k].t->x, nk)) {
+            merged = 1;
+            if (!axis_union(axis, &n, tab[k].t->x, nk, LEV_TABLE1_MAX))
+                lossy = 1;
+        }
+    }
+    if (lossy) {
+        n = table1_nodes(tab[widest].t);
+        memcpy(axis, tab[widest].t->x, (size_t)n * sizeof(double));
+    }
+    if (n == 0) {
+        axis[0] = 20.0;
+        n = 1;
+    }
+    if (lossy)
+        wput(w, "# the tables had more than %d temperature nodes together: "
+                "resampled onto the\n# axis of %s\n",
+             LEV_TABLE1_MAX, tab[widest].key);
+    else if (merged)
+        wput(w, "# the tables had different temperature axes: written at "
+                "the union of their nodes\n");
+    put_array(w, "temp_C", axis, n);
+    double y[LEV_TABLE1_MAX];
+    for (int k = 0; k < 3; k++) {
+        if (!tab[k].write)
+            continue;
+        for (int i = 0; i < n; i++)
+            y[i] = table1_nodes(tab[k].t) ? table1_at(tab[k].t, axis[i])
+                                          : tab[k].none;
+        put_array(w, tab[k].key, y, n);
+    }
+}
+
+/* map_soc, map_temp_C and the maps present.  Two maps on different axes
+ * are written at the union of their nodes (the same bilinear surfaces),
+ * or, beyond LEV_TABLE2_MAX nodes, on the axes of the OCV map. */
+static void put_thermal_maps(wbuf *w, const lev_vehicle *v)
+{
+    const lev_table2 *map[2] = {&v->battery_ocv_T, &v->battery_r_T};
+    static const char *const KEY[2] = {"ocv_V", "r_ohm"};
+    int has[2] = {map_present(map[0]), map_present(map[1])};
+    if (!has[0] && !has[1])
+        return;
+    lev_table2 *out = malloc(sizeof *out);
+    if (!out)
+        return;
+    const lev_table2 *first = has[0] ? map[0] : map[1];
+    memset(out, 0, sizeof *out);
+    out->nx = first->nx;
+    out->ny = first->ny;
+    memcpy(out->x, first->x, (size_t)first->nx * sizeof(double));
+    memcpy(out->y, first->y, (size_t)first->ny * sizeof(double));
+    if (has[0] && has[1] &&
+        !(same_axis(out->x, out->nx, map[1]->x, map[1]->nx) &&
+          same_axis(out->y, out->ny, map[1]->y, map[1]->ny))) {
+        double ux[LEV_TABLE1_MAX], uy[LEV_TABLE1_MAX];
+        int nx = out->nx, ny = out->ny;
+        memcpy(ux, out->x, (size_t)nx * sizeof(double));
+        memcpy(uy, out->y, (size_t)ny * sizeof(double));
+        if (axis_union(ux, &nx, map[1]->x, map[1]->nx, LEV_TABLE2_MAX) &&
+            axis_union(uy, &ny, map[1]->y, map[1]->ny, LEV_TABLE2_MAX)) {
+            wput(w, "# the maps had different axes: written at the union of "
+                    "their nodes\n");
+            out->nx = nx;
+            out->ny = ny;
+            memcpy(out->x, ux, (size_t)nx * sizeof(double));
+            memcpy(out->y, uy, (size_t)ny * sizeof(double));
+        } else {
+            wput(w, "# the maps had more than %d nodes together on an axis: "
+                    "r_ohm resampled onto\n# the axes of ocv_V\n",
+                 LEV_TABLE2_MAX);
+        }
+    }
+    put_array(w, "map_soc", out->x, out->nx);
+    put_array(w, "map_temp_C", out->y, out->ny);
+    for (int m = 0; m < 2; m++) {
+        if (!has[m])
+            continue;
+        for (int i = 0; i < out->nx; i++)
+            for (int j = 0; j < out->ny; j++)
+                out->z[i * out->ny + j] = table2_at(map[m], out->x[i], out->y[j]);
+        put_map(w, KEY[m], out, "map_soc", "map_temp_C");
+    }
+    free(out);
+}
+
 size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size)
 {
     wbuf w = {buf, size, 0};
@@ -2230,6 +2699,30 @@ size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size)
     put_array(&w, "r_ohm", v->battery_r.y, v->battery_r.n);
     put_key_num(&w, "soc_min", v->soc_min, "a run stops here");
     put_key_num(&w, "soc_max", v->soc_max, "no regeneration at or above");
+
+    wput(&w, "\n[thermal]\n");
+    wput(&w, "enabled = %d  # 1: the temperature model acts "
+             "(docs/temperature.md)\n",
+         v->thermal);
+    put_key_num(&w, "ambient_C", v->ambient_C, "when the cycle has none");
+    put_thermal_tables(&w, v);
+    put_thermal_maps(&w, v);
+    put_key_num(&w, "peukert_exponent", v->peukert_exponent, "k; 1: none");
+    put_key_num(&w, "peukert_ref_A", v->peukert_ref_A,
+                "current of the rated capacity");
+    put_key_num(&w, "battery_mass_kg", v->battery_mass_kg, NULL);
+    put_key_num(&w, "battery_cp_J_per_kgK", v->battery_cp_JpkgK,
+                "specific heat of the pack");
+    put_key_num(&w, "battery_ua_W_per_K", v->battery_ua_WpK, "to ambient");
+    put_key_num(&w, "battery_ua_cabin_W_per_K", v->battery_ua_cabin_WpK,
+                "to the cabin at comfort_C");
+    put_key_num(&w, "comfort_C", v->comfort_C, "cabin set point");
+    put_key_num(&w, "deadband_K", v->climate_deadband_K,
+                "no climate load within comfort_C +- deadband_K/2");
+    put_key_num(&w, "heating_W_per_K", v->heating_WpK, "electric");
+    put_key_num(&w, "heating_max_W", v->heating_max_W, NULL);
+    put_key_num(&w, "cooling_W_per_K", v->cooling_WpK, "electric");
+    put_key_num(&w, "cooling_max_W", v->cooling_max_W, NULL);
 
     wput(&w, "\n[model]\n");
     wput(&w, "speed_point = ");

@@ -168,7 +168,50 @@ typedef struct lev_vehicle {
 
     /* integration */
     int speed_point;                /* lev_speed_point                       */
+
+    /* temperature (docs/temperature.md).  thermal 0 (every preset's
+     * default): none of the values below acts and the model is the
+     * isothermal one of the thesis, bit for bit.  thermal 1: the battery
+     * temperature is a state of the step, OCV, R and the usable capacity
+     * depend on it, the capacity on the discharge rate (Peukert), and the
+     * auxiliaries on the ambient temperature (climate load). */
+    int thermal;
+    double ambient_C;               /* ambient when the cycle has none [°C]  */
+    /* battery vs temperature T [°C] of the pack.  By default separable:
+     * OCV(SOC, T) = OCV(SOC) + ocv_shift_T(T), R(SOC, T) = R(SOC) x
+     * r_factor_T(T) (n = 0: shift 0, factor 1); the full 2-D tables over
+     * (SOC fraction, T), when given (nx > 0), replace them.
+     * capacity_factor_T: usable capacity over capacity_Ah (n = 0: 1). */
+    lev_table1 ocv_shift_T;         /* [V]                                   */
+    lev_table1 r_factor_T;          /* [-]                                   */
+    lev_table2 battery_ocv_T;       /* OCV(SOC, T) [V]                       */
+    lev_table2 battery_r_T;         /* R(SOC, T) [ohm]                       */
+    lev_table1 capacity_factor_T;   /* C_usable / capacity_Ah vs T           */
+    double peukert_exponent;        /* k >= 1 (1: none): a discharge current
+                                       I counts as I (I / I_ref)^(k - 1)    */
+    double peukert_ref_A;           /* I_ref, the current of the rated
+                                       capacity (capacity_Ah / rated hours) */
+    /* lumped battery thermal model: m c dT/dt = I^2 R - UA (T - T_amb)
+     * - UA_cabin (T - comfort_C), integrated exactly over each step */
+    double battery_mass_kg;         /* pack mass (heat capacity m c)         */
+    double battery_cp_JpkgK;        /* specific heat of the pack             */
+    double battery_ua_WpK;          /* conductance to ambient                */
+    double battery_ua_cabin_WpK;    /* conductance to the cabin, held at
+                                       comfort_C; 0: none                    */
+    /* climate load, added to aux_power_W: heating_WpK per kelvin the
+     * ambient lies below comfort_C - deadband_K / 2 (at most heating_max_W),
+     * cooling_WpK per kelvin above comfort_C + deadband_K / 2 (at most
+     * cooling_max_W); electric power, drawn through the inverter */
+    double comfort_C;
+    double climate_deadband_K;
+    double heating_WpK, heating_max_W;
+    double cooling_WpK, cooling_max_W;
 } lev_vehicle;
+
+/* Limits of every temperature levsim takes, [°C]: below -60 or above 80 a
+ * temperature is refused as physically impossible for a road vehicle. */
+#define LEV_TEMP_MIN_C (-60.0)
+#define LEV_TEMP_MAX_C 80.0
 
 /* Coast-down coefficients <-> rolling and drag coefficients.
  * lev_road_load_to_abc: A = m g K_r, B = 0, C = 1/2 rho A_f C_x.
@@ -244,6 +287,7 @@ typedef struct lev_cycle {
     size_t n;             /* number of samples, t_i = i * dt_s            */
     double *speed_mps;    /* n values                                     */
     double *grade_rad;    /* n values, or NULL: use the vehicle's grade    */
+    double *ambient_C;    /* n values, or NULL: the vehicle's ambient_C    */
 } lev_cycle;
 
 /* Built-in cycle names (NULL-terminated) and their one-line descriptions. */
@@ -338,8 +382,11 @@ typedef struct lev_state {
     int derated;           /* 1 while the motor is held to rated power     */
     int started;           /* 0 before the first step (acceleration 0)     */
     double ratio_prev;     /* last gearbox ratio (inertia term)            */
+    double battery_temp_C; /* pack temperature (vehicle thermal = 1)       */
 } lev_state;
 
+/* SOC soc0, the pack at the vehicle's ambient_C (set battery_temp_C after
+ * the call for a pack that starts colder or warmer). */
 void lev_state_init(const lev_model *m, lev_state *s, double soc0);
 
 /* Flags of a step (bit mask). */
@@ -354,7 +401,9 @@ enum {
                                      reduced or stopped, friction brakes  */
     LEV_F_MAP_OUTSIDE = 1 << 7,   /* a map was read outside its axes        */
     LEV_F_STALL = 1 << 8,         /* cannot hold even zero speed uphill     */
-    LEV_F_DEPLETED = 1 << 9       /* SOC reached soc_min                    */
+    LEV_F_DEPLETED = 1 << 9,      /* SOC reached soc_min                    */
+    LEV_F_TEMP_OUTSIDE = 1 << 10  /* the pack's temperature lies beyond a
+                                     temperature table (its end value used) */
 };
 
 /* Every quantity of the chain for one step. Power signs: > 0 traction. */
@@ -393,6 +442,14 @@ typedef struct lev_step {
     double loss_driveline_W, loss_motor_W, loss_inverter_W, loss_battery_W,
         loss_friction_W;
     double peak_timer_s;
+    /* temperature (vehicle thermal = 1; otherwise the ambient passed, the
+     * state's unchanged pack temperature, 0 and current_A) */
+    double ambient_C;
+    double battery_temp_C;    /* pack, after the step                      */
+    double p_climate_W;       /* heating or cooling, inside p_aux_W        */
+    double heat_to_env_W;     /* from the pack to ambient and cabin, mean  */
+    double current_soc_A;     /* the current as the SOC counts it: Peukert
+                                 and the capacity factor applied           */
     unsigned flags;
 } lev_step;
 
@@ -414,6 +471,23 @@ typedef struct lev_step {
 int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out);
 
+/* The same at an ambient temperature ambient_C (lev_step_advance uses the
+ * vehicle's ambient_C).  Without the vehicle's thermal model the ambient
+ * only goes to the step's output; LEV_E_INVALID beyond -60 .. 80 °C. */
+int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
+                         double grade_rad, double ambient_C, double dt_s,
+                         lev_step *out);
+
+/* The pack at SOC soc and temperature temp_C as the thermal model reads
+ * it: OCV, R and the usable-capacity factor (outputs may be NULL);
+ * *outside is set when temp_C lies beyond a temperature table. */
+void lev_battery_at(const lev_vehicle *v, double soc, double temp_C,
+                    double *ocv_V, double *r_ohm, double *capacity_factor,
+                    int *outside);
+
+/* The climate load (heating or cooling, W) at ambient t_amb [°C]. */
+double lev_climate_power_W(const lev_vehicle *v, double t_amb);
+
 /* ------------------------------------------------------------------ */
 /* Whole-cycle run                                                      */
 /* ------------------------------------------------------------------ */
@@ -423,6 +497,8 @@ typedef struct lev_run_options {
     double band_speed_mps;        /* trace band half-width (2 km/h)        */
     double band_time_s;           /* trace band time tolerance (1 s)       */
     int stop_on_depletion;        /* 1: stop at soc_min (default)          */
+    double battery_temp0_C;       /* initial pack temperature; NAN
+                                     (default): the first sample's ambient */
 } lev_run_options;
 
 void lev_run_options_default(lev_run_options *o);
@@ -450,7 +526,10 @@ typedef struct lev_summary {
     double inertia_bias_J;        /* 1/2 M_at sum dv^2: the end-speed-point
                                      overstatement, 0 with speed_point mid */
     double mech_residual_J;       /* inertia work - ke change - bias       */
-    double charge_residual_Ah;    /* charge - (soc0 - soc_final) C         */
+    double charge_residual_Ah;    /* charge_soc - (soc0 - soc_final) C     */
+    double charge_soc_Ah;         /* the charge the SOC counted: charge_Ah,
+                                     or with the thermal model Peukert's
+                                     weighting over the usable capacity    */
     /* charge and SOC */
     double charge_Ah;             /* net, > 0 discharge                    */
     double soc0, soc_final, delta_soc;
@@ -466,7 +545,13 @@ typedef struct lev_summary {
     double distance_deficit_m;
     /* limits applied: number of steps with each flag */
     size_t n_torque_limit, n_friction, n_derated, n_batt_limit, n_speed_limit,
-        n_trace_miss, n_regen_blocked, n_map_outside, n_stall;
+        n_trace_miss, n_regen_blocked, n_map_outside, n_stall, n_temp_outside;
+    /* temperature (the thermal model; without it the ambient and a pack
+     * that stays at its initial temperature) */
+    double e_climate_J;           /* heating and cooling, inside e_aux_J   */
+    double ambient_mean_C;
+    double battery_temp_start_C, battery_temp_end_C, battery_temp_min_C,
+        battery_temp_max_C;
     double derate_time_s;
     int depleted;                 /* 1 if the SOC floor was reached        */
     double depleted_time_s;

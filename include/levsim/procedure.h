@@ -109,6 +109,10 @@ typedef struct lev_range_result {
     double mains_Wh_per_km;
     size_t steps;              /* simulated                                 */
     size_t rows;               /* repetitions written to rows              */
+    double battery_temp_end_C; /* the pack at the stop; NAN without the
+                                  thermal model                             */
+    double climate_Wh;         /* heating and cooling over the test         */
+    size_t steps_temp_outside; /* the pack beyond a temperature table       */
 } lev_range_result;
 
 /* Called for every simulated step (test time in step->time_s) with the
