@@ -154,6 +154,27 @@ static void print_gps(FILE *f, const lev_gps_report *p)
 static void print_battery(FILE *f, const lev_log *g, double dist_m)
 {
     const double *t = g->q[LEV_LOG_TIME];
+    if (g->q[LEV_LOG_AMBIENT]) {
+        /* the thermal model takes the ambient from here (docs/temperature.md) */
+        const double *a = g->q[LEV_LOG_AMBIENT];
+        double lo = a[0], hi = a[0], sum = 0.0;
+        for (size_t k = 0; k < g->n; k++) {
+            lo = a[k] < lo ? a[k] : lo;
+            hi = a[k] > hi ? a[k] : hi;
+            sum += a[k];
+        }
+        if (hi == lo)
+            fprintf(f, "\nambient              %.1f °C, constant over the trip (a "
+                       "coarse sensor, or one that holds its value: the thermal "
+                       "model takes it as it is)\n", lo);
+        else
+            fprintf(f, "\nambient              %.1f .. %.1f °C, mean %.1f °C\n", lo,
+                    hi, sum / (double)g->n);
+    } else {
+        fprintf(f, "\nambient              none logged (map one with --column "
+                   "ambient=COLUMN:C; without it the thermal model uses the "
+                   "vehicle's thermal.ambient_C)\n");
+    }
     if (g->q[LEV_LOG_SOC])
         fprintf(f, "\nSOC                  %.2f %% -> %.2f %% (%+.2f points)\n",
                 100.0 * g->q[LEV_LOG_SOC][0], 100.0 * g->q[LEV_LOG_SOC][g->n - 1],

@@ -124,9 +124,14 @@ static void print_range(FILE *f, const lev_range_result *r,
                "efficiency %.2f)\n",
             r->mains_Wh, r->mains_Wh_per_km, r->charger_loss_Wh, o->charger_eff);
     if (isfinite(r->battery_temp_end_C))
+    {
         fprintf(f, "  temperature          pack %.1f °C at the stop; climate load "
-                   "%.1f Wh%s\n", r->battery_temp_end_C, r->climate_Wh,
-                r->steps_temp_outside ? "; beyond a temperature table on some steps" : "");
+                   "%.1f Wh\n", r->battery_temp_end_C, r->climate_Wh);
+        if (r->steps_temp_outside)
+            fprintf(f, "  note: the pack's temperature lay beyond a temperature "
+                       "table on %zu steps (its end value used)\n",
+                    r->steps_temp_outside);
+    }
     fprintf(f, "\n  rep  SOC start  SOC end  dist km      Ah   Wh/km  Wh/km int.   Ah/km\n");
     size_t n = r->rows, every = n > 30 ? (n + 29) / 30 : 1;
     for (size_t k = 0; k < n; k++) {

@@ -244,6 +244,16 @@ int cmd_validate(int argc, char **argv)
         if (!res[i].status && res[i].v.has_power)
             with_power++;
     }
+    /* the thermal model on a trip without a logged ambient: said, once */
+    size_t no_ambient = 0;
+    for (size_t i = 0; i < n; i++)
+        no_ambient += veh.thermal && use[i] && !trips[i].cycle.ambient_C;
+    if (no_ambient)
+        fprintf(stderr, "levsim validate: note: %zu trip%s log%s no ambient "
+                "temperature (map one with --column ambient=COLUMN:C): the "
+                "thermal model uses the vehicle's thermal.ambient_C, %g °C, "
+                "there\n", no_ambient, no_ambient == 1 ? "" : "s",
+                no_ambient == 1 ? "s" : "", veh.ambient_C);
     int nw = 12;
     for (size_t i = 0; i < n; i++) {
         size_t l = strlen(use[i] ? trips[i].name : c.logs.item[i]);

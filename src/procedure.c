@@ -75,8 +75,8 @@ void lev_range_options_default(lev_range_options *o)
  * from soc_a up to soc_b: integrate (OCV + I R) I dt with
  * dt = 3600 C dSOC / I (trapezoids, 1000 intervals). */
 static void recharge(const lev_vehicle *v, double soc_a, double soc_b,
-                     double current_A, double temp_C, double *term_J,
-                     double *loss_J)
+                     double current_A, double temp_C, double charge_Ah,
+                     double *term_J, double *loss_J)
 {
     *term_J = 0.0;
     *loss_J = 0.0;
@@ -84,12 +84,12 @@ static void recharge(const lev_vehicle *v, double soc_a, double soc_b,
         return;
     const int n = 1000;
     /* with the thermal model the pack charges at its temperature at the
-     * end of the test (held: a C/10 charge warms it little) and the SOC
-     * spans its usable capacity there */
-    double cf = 1.0;
+     * end of the test (held: a C/10 charge warms it little), and what goes
+     * back is the charge drawn: the capacity Peukert's law and the cold
+     * withheld was not used, so it needs no recharge */
+    double h = (soc_b - soc_a) / n, q = 3600.0 * v->capacity_Ah * h;
     if (v->thermal)
-        lev_battery_at(v, soc_a, temp_C, NULL, NULL, &cf, NULL);
-    double h = (soc_b - soc_a) / n, q = 3600.0 * v->capacity_Ah * cf * h;
+        q = 3600.0 * (charge_Ah > 0.0 ? charge_Ah : 0.0) / n;
     for (int k = 0; k <= n; k++) {
         double soc = soc_a + h * k, w = (k == 0 || k == n) ? 0.5 : 1.0;
         double ocv, r;
@@ -252,8 +252,11 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
     double soc_from = st.soc; /* the last step may pass the floor a little */
     double dsoc = o->soc0 - soc_from;
     res->recharge_time_h = dsoc > 0.0 ? v->capacity_Ah * dsoc / i_ch : 0.0;
+    if (v->thermal)
+        res->recharge_time_h = amp_s > 0.0 ? amp_s / i_ch : 0.0;
     double term_J, loss_J;
-    recharge(v, soc_from, o->soc0, i_ch, st.battery_temp_C, &term_J, &loss_J);
+    recharge(v, soc_from, o->soc0, i_ch, st.battery_temp_C, amp_s, &term_J,
+             &loss_J);
     res->battery_temp_end_C = v->thermal ? st.battery_temp_C : NAN;
     res->recharge_battery_Wh = term_J / 3600.0;
     res->recharge_loss_Wh = loss_J / 3600.0;

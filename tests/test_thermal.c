@@ -248,6 +248,31 @@ static void test_range(void)
     CHECK(km[2] > km[1]);
     CHECK(whkm[0] > whkm[1]);
 
+    /* flat tables, no Peukert, no climate: the range test, recharge and
+     * mains energy included, is the isothermal one */
+    lev_range_result iso, flat;
+    lev_range_options ro;
+    lev_range_options_default(&ro);
+    lev_vehicle_default(&veh);
+    CHECK(lev_model_init(&model, &veh, &err) == LEV_OK);
+    CHECK(lev_range_test(&model, &c, &ro, NULL, 0, NULL, NULL, &iso, &err) == LEV_OK);
+    veh.thermal = 1;
+    veh.r_factor_T.n = veh.capacity_factor_T.n = veh.ocv_shift_T.n = 0;
+    veh.peukert_exponent = 1.0;
+    CHECK(lev_model_init(&model, &veh, &err) == LEV_OK);
+    CHECK(lev_range_test(&model, &c, &ro, NULL, 0, NULL, NULL, &flat, &err) == LEV_OK);
+    CHECK_REL(flat.range_km, iso.range_km, 1e-9);
+    CHECK_REL(flat.mains_Wh, iso.mains_Wh, 1e-9);
+    CHECK_REL(flat.recharge_time_h, iso.recharge_time_h, 1e-9);
+    /* with Peukert the pack gives out sooner, but what was drawn is what
+     * goes back: the mains energy per km stays within 2 % */
+    lev_range_result pk;
+    veh.peukert_exponent = 1.15;
+    CHECK(lev_model_init(&model, &veh, &err) == LEV_OK);
+    CHECK(lev_range_test(&model, &c, &ro, NULL, 0, NULL, NULL, &pk, &err) == LEV_OK);
+    CHECK(pk.range_km < 0.85 * iso.range_km);
+    CHECK_REL(pk.mains_Wh_per_km, iso.mains_Wh_per_km, 0.02);
+
     /* a cycle with its own ambient: the same as the vehicle's at -7 */
     c.ambient_C = malloc(c.n * sizeof *c.ambient_C);
     for (size_t i = 0; i < c.n; i++)
