@@ -22,6 +22,7 @@
 #   renault_twizy/: the RSK Twizy EV dataset (NaitMalek et al., IEEE Access
 #     10 (2022) 126412; Sustainability 14 (2022) 9993), licence CC BY 4.0.
 set -eu
+# shellcheck disable=SC2086,SC2016  # word splitting of the option lists is intended
 
 here=$(cd "$(dirname "$0")/.." && pwd)
 abs() {
@@ -91,14 +92,17 @@ two="--param motor.eff.loss_scale=0.25:1.4 --param aux.power_W=0:3000"
 heat="--param thermal.heating_W_per_K=0:400"
 on="--set thermal.enabled=1"
 
-# measured energy, distance and mean ambient of every trip
-run cc-validate validate $ccv --out "$out/cc-validate.csv" $cc_all
 # (a) without temperature, as docs/validation.md
 run cc-a $ccfit $two $cc_train $cc_test \
   --out "$out/cc-a.csv" --vehicle-out "$out/cc-a.toml"
 # (b) with temperature: the same two plus the heating coefficient
 run cc-b $ccfit $on $two $heat $cc_train $cc_test \
   --out "$out/cc-b.csv" --vehicle-out "$out/cc-b.toml"
+# every trip on the vehicle of (b): measured energy, distance, mean ambient,
+# the climate load (the errors are those of cc-b's "after")
+run cc-validate validate --vehicle "$out/cc-b.toml" \
+  --mapping data/logs/changchun.map --threads "$threads" \
+  --out "$out/cc-validate.csv" $cc_all
 # (b) from other starts of the heating coefficient
 run cc-b-start0 $ccfit $on $two \
   --param thermal.heating_W_per_K=0:400@0 $cc_train $cc_test
@@ -122,11 +126,17 @@ run cc-e $ccfit $on --set thermal.heating_W_per_K=0 \
 # (f) as (b) with no cooling load
 run cc-f $ccfit $on --set thermal.cooling_W_per_K=0 $two $heat \
   $cc_train $cc_test --out "$out/cc-f.csv"
-# profile: the heating coefficient held, the other two fitted
-for h in 0 5 10 20 40 80 150; do
-  run "cc-h$h" $ccfit $on --set "thermal.heating_W_per_K=$h" $two \
+# profile: the heating coefficient held, the other two fitted from the
+# neighbourhood of (a) (from the default start, 1 and 400 W, the fit stops
+# at a poorer point for some of them)
+for h in 0 5 10 20 30 40 80 150; do
+  run "cc-h$h" $ccfit $on --set "thermal.heating_W_per_K=$h" \
+    --param motor.eff.loss_scale=0.25:1.4@0.25 --param aux.power_W=0:3000@250 \
     $cc_train $cc_test
 done
+# the same, held at 10 W/K, from the default start
+run cc-h10-start1 $ccfit $on --set thermal.heating_W_per_K=10 $two \
+  $cc_train $cc_test
 
 # ---- Renault Twizy: the split of docs/validation.md (and seeds 2-4) ------
 twv="--vehicle twizy --mapping data/logs/twizy.map --threads $threads"
@@ -152,7 +162,7 @@ function csv(line, f,   n, c, q, i, ch) {
   }
   return n
 }
-function band(t) { return t < lo ? 1 : (t <= hi ? 2 : 3) }
+function band(t) { t += 0; return t < lo + 0 ? 1 : (t <= hi + 0 ? 2 : 3) }
 FNR == 1 {
   file++
   n = csv($0, h)
@@ -167,7 +177,7 @@ FNR == 1 {
   if (file == 1) {
     amb[t] = f[col["ambient_mean_C"]]; km[t] = f[col["distance_km"]]
     em[t] = f[col["e_meas_kWh"]]; sm[t] = 100 * f[col["soc_meas_last"]]
-    pk[t] = f[col["battery_temp_end_C"]]
+    x[t] = f[col[xcol]]
     next
   }
   for (k in col) if (k ~ /_after$/) ac = col[k]
@@ -176,15 +186,15 @@ FNR == 1 {
   else b[t] = f[ac]
 }
 END {
-  printf "| trip | role | km | ambient mean, C |%s %s | %s without | %s with |\n", \
-    pack ? " pack at the end, C (thermal on, preset) |" : "", mcol, unit, unit
-  print pack ? "|---|---|---|---|---|---|---|---|" : "|---|---|---|---|---|---|---|"
+  printf "| trip | role | km | ambient mean, C | %s | %s | %s without | %s with |\n", \
+    xlbl, mcol, unit, unit
+  print "|---|---|---|---|---|---|---|---|"
   for (i = 1; i <= nt; i++) {
     t = order[i]
     if (want != "all" && role[t] != want) continue
     m = (mcol ~ /kWh/) ? sprintf("%.3f", em[t]) : sprintf("%.2f", sm[t])
-    printf "| %s | %s | %.2f | %.1f |%s %s | %+.2f | %+.2f |\n", t, role[t], km[t], amb[t], \
-      pack ? sprintf(" %.1f |", pk[t]) : "", m, a[t], b[t]
+    printf "| %s | %s | %.2f | %.1f | " xfmt " | %s | %+.2f | %+.2f |\n", t, role[t], \
+      km[t], amb[t], x[t], m, a[t], b[t]
   }
   print ""
   for (r = 1; r <= 2; r++) {
@@ -217,27 +227,28 @@ FNR == 1 { name = FILENAME; sub(/.*\//, "", name); sub(/\.txt$/, "", name); inpa
 /^parameter/ { inpar = 1; next }
 inpar && NF == 0 { inpar = 0; next }
 inpar { v = $5; if ($0 ~ /at a bound/) v = v " (bound)"; fit = fit (fit == "" ? "" : ", ") $1 " " v }
-/^  before  train/ { trb = $4 }
-/^  after   train/ { tra = $4 }
-/^  before  test/ { teb = $4 }
+/^  before  train/ { trb = $5 }
+/^  after   train/ { tra = $5 }
+/^  before  test/ { teb = $5 }
 /^  after   test/ {
-  tea = $4
+  tea = $5
   printf "| %s | %s | %s -> %s | %s -> %s |\n", name, fit, trb, tra, teb, tea
 }'
 
 {
   echo "# Tables of tools/temperature-study.sh"
   echo
-  echo "$(git log --oneline 2>/dev/null | head -n 1)"
+  git log --oneline 2>/dev/null | head -n 1
   echo
   echo "## Changchun: energy error, %, after the fit; without = cc-a, with = cc-b"
   echo
-  awk -v lo=12 -v hi=20 -v want=all -v pack=0 -v mcol="E measured, kWh" -v unit="error, %" \
+  awk -v lo=12 -v hi=20 -v want=all -v xcol=climate_kWh -v xfmt=%.3f \
+    -v xlbl="climate load (b), kWh" -v mcol="E measured, kWh" -v unit="error, %" \
     "$tables_awk" "$out/cc-validate.csv" "$out/cc-a.csv" "$out/cc-b.csv"
   for v in c d d0 e f; do
     echo "### without = cc-a, with = cc-$v"
     echo
-    awk -v lo=12 -v hi=20 -v want=none -v pack=0 -v mcol="E measured, kWh" -v unit="error, %" \
+    awk -v lo=12 -v hi=20 -v want=none -v xcol=climate_kWh -v xfmt=%.3f -v xlbl= -v mcol="E measured, kWh" -v unit="error, %" \
       "$tables_awk" "$out/cc-validate.csv" "$out/cc-a.csv" "$out/cc-$v.csv" | sed '1,3d'
   done
   echo "## Changchun fits (objective: RMS energy error, %, before -> after)"
@@ -252,12 +263,13 @@ inpar { v = $5; if ($0 ~ /at a bound/) v = v " (bound)"; fit = fit (fit == "" ? 
   echo
   echo "| run | fitted | train | test |"
   echo "|---|---|---|---|"
-  awk "$summary_awk" "$out"/cc-h0.txt "$out"/cc-h5.txt "$out"/cc-h10.txt \
-    "$out"/cc-h20.txt "$out"/cc-h40.txt "$out"/cc-h80.txt "$out"/cc-h150.txt
+  for h in 0 5 10 20 30 40 80 150; do awk "$summary_awk" "$out/cc-h$h.txt"; done
+  awk "$summary_awk" "$out/cc-h10-start1.txt"
   echo
   echo "## Twizy, seed 1: final SOC error, % points, after the fit; without = tw-a-s1, with = tw-b-s1"
   echo
-  awk -v lo=20 -v hi=23 -v want=all -v pack=1 -v mcol="SOC measured at the end, %" -v unit="error, pts" \
+  awk -v lo=20 -v hi=23 -v want=all -v xcol=battery_temp_end_C -v xfmt=%.1f \
+    -v xlbl="pack at the end, C (thermal on, preset)" -v mcol="SOC measured at the end, %" -v unit="error, pts" \
     "$tables_awk" "$out/tw-validate.csv" "$out/tw-a-s1.csv" "$out/tw-b-s1.csv"
   echo "## Twizy fits (objective: RMS final SOC error, % points, before -> after)"
   echo
