@@ -90,7 +90,8 @@ static inline void fuzz_check_step(const lev_step *s, const char *what)
         s->p_aux_W, s->p_battery_W, s->p_battery_max_W, s->ocv_V, s->r_ohm,
         s->current_A, s->voltage_V, s->soc, s->loss_driveline_W,
         s->loss_motor_W, s->loss_inverter_W, s->loss_battery_W,
-        s->loss_friction_W, s->peak_timer_s};
+        s->loss_friction_W, s->peak_timer_s, s->ambient_C, s->battery_temp_C,
+        s->p_climate_W, s->heat_to_env_W, s->current_soc_A};
     for (size_t k = 0; k < sizeof v / sizeof *v; k++) {
         if (!isfinite(v[k])) {
             char buf[96];
@@ -134,7 +135,9 @@ static inline void fuzz_check_summary(const lev_summary *s, const char *what)
         s->current_peak_A, s->omega_motor_peak_radps, s->ratio_mean,
         s->eff_motor_mean, s->speed_deficit_max_mps, s->speed_deficit_mean_mps,
         s->time_outside_band_s, s->distance_deficit_m, s->derate_time_s,
-        s->depleted_time_s};
+        s->depleted_time_s, s->charge_soc_Ah, s->charge_residual_Ah,
+        s->e_climate_J, s->ambient_mean_C, s->battery_temp_start_C,
+        s->battery_temp_end_C, s->battery_temp_min_C, s->battery_temp_max_C};
     for (size_t k = 0; k < sizeof v / sizeof *v; k++) {
         if (!isfinite(v[k])) {
             char buf[96];

@@ -47,10 +47,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size > 16384)
         return 0;
     char *text = fuzz_text(data, size);
-    static lev_vehicle veh;
+    static lev_vehicle veh, veh_thermal;
     static int init;
     if (!init) {
         lev_vehicle_default(&veh);
+        veh_thermal = veh;
+        veh_thermal.thermal = 1;
         init = 1;
     }
     lev_error err;
@@ -162,6 +164,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                         "cycle grade beyond what the model takes");
     }
     fuzz_run_model(&veh, &cyc, 2000, "default vehicle on the fuzzed log");
+    /* and with the thermal model, at the log's ambient when it has one */
+    fuzz_run_model(&veh_thermal, &cyc, 2000,
+                   "default vehicle, thermal model, on the fuzzed log");
 
 done:
     lev_cycle_free(&cyc);
