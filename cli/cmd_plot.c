@@ -49,6 +49,9 @@ static const char PLOT_OPTIONS[] =
     "                       sensitivity: the log's first SOC, as levsim\n"
     "                       validate)\n"
     "  --dt S               simulation step, s; default 1\n"
+    "  --thermal, --ambient-C T, --battery-temp0-C T\n"
+    "                       the temperature model, as levsim run\n"
+    "                       (docs/temperature.md)\n"
     "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
     "  --band-s T           trace tolerance band in time, s; default 1\n"
     "  --max-cycles N       (range) repetition limit; default 10000\n"
@@ -133,6 +136,8 @@ int cmd_plot(int argc, char **argv)
         {"--strict", CLI_FLAG, &strict},      {"--quiet", CLI_FLAG, &quiet},
         {"--log", CLI_STRING, &job.log_path}, {"--mapping", CLI_STRING, &job.mapping},
         {"--column", CLI_LIST, &columns},     {"--filter", CLI_LIST, &filters},
+        {"--thermal", CLI_FLAG, &job.thermal}, {"--ambient-C", CLI_NUMBER, &job.ambient_C},
+        {"--battery-temp0-C", CLI_NUMBER, &job.temp0_C},
         {"--zoom", CLI_STRING, &zoom_s},      {"--param", CLI_LIST, &params},
         {NULL, 0, NULL}};
     int p = cli_parse_options("plot", argc - 1, argv + 1, options, plot_help());

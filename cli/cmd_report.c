@@ -50,6 +50,9 @@ static const char REPORT_HELP[] =
     "  --soc0 X             initial SOC of the run (the range test starts full);\n"
     "                       default 1\n"
     "  --dt S               simulation step, s; default 1\n"
+    "  --thermal, --ambient-C T, --battery-temp0-C T\n"
+    "                       the temperature model, as levsim run\n"
+    "                       (docs/temperature.md)\n"
     "  --band-kmh V         trace tolerance band half-width, km/h; default 2\n"
     "  --band-s T           trace tolerance band in time, s; default 1\n"
     "  --formats LIST       figure formats, comma-separated from png, svg, pdf;\n"
@@ -515,6 +518,8 @@ int cmd_report(int argc, char **argv)
         {"--quiet", CLI_FLAG, &quiet},
         {"--log", CLI_STRING, &job.log_path}, {"--mapping", CLI_STRING, &job.mapping},
         {"--column", CLI_LIST, &columns},     {"--filter", CLI_LIST, &filters},
+        {"--thermal", CLI_FLAG, &job.thermal}, {"--ambient-C", CLI_NUMBER, &job.ambient_C},
+        {"--battery-temp0-C", CLI_NUMBER, &job.temp0_C},
         {NULL, 0, NULL}};
     int p = cli_parse_options("report", argc, argv, options, REPORT_HELP);
     if (p)

@@ -297,6 +297,9 @@ typedef struct plot_job {
     double dt_s;
     lev_run_options run_opts;
     lev_range_options range_opts;
+    int thermal;                        /* --thermal                        */
+    double ambient_C, temp0_C;          /* --ambient-C, --battery-temp0-C;
+                                           NAN: not given                  */
     /* results */
     lev_vehicle veh;
     lev_vehicle_derived derived;

@@ -521,7 +521,8 @@ static void draw_battery(plot_ctx *c, const plot_input *in)
     scratch s = {0};
     size_t n = in->nsteps;
     double *t = vec(&s, n), *r = vec(&s, n), *ocv = vec(&s, n),
-           *u = vec(&s, n), *cur = vec(&s, n);
+           *u = vec(&s, n), *cur = vec(&s, n), *tb = vec(&s, n), *ta = vec(&s, n);
+    int thermal = in->veh->thermal;
     if (s.failed) {
         no_memory(c);
         scratch_free(&s);
@@ -534,19 +535,24 @@ static void draw_battery(plot_ctx *c, const plot_input *in)
         ocv[i] = in->steps[i].ocv_V;
         u[i] = in->steps[i].voltage_V;
         cur[i] = in->steps[i].current_A;
+        tb[i] = in->steps[i].battery_temp_C;
+        ta[i] = in->steps[i].ambient_C;
     }
     char title[400];
     run_title(title, sizeof title, in, "battery resistance, voltage and current");
-    plot_layout(c, 3, 0.0, title);
+    /* with the temperature model, the pack's temperature below */
+    plot_layout(c, thermal ? 4 : 3, 0.0, title);
     const double *a[] = {r};
     range_of(a, 1, n, 0, &y0, &y1);
     plot_panel(c, 0, x0, x1, y0, y1, "time [s]", "resistance R [mΩ]", 1);
-    plot_line(c, PLOT_S_A, "r_mohm", "internal resistance R(SOC)", t, r, n);
+    plot_line(c, PLOT_S_A, "r_mohm", thermal ? "internal resistance R(SOC, T)"
+                                             : "internal resistance R(SOC)", t, r, n);
     plot_panel_finish(c);
     const double *b[] = {ocv, u};
     range_of(b, 2, n, 0, &y0, &y1);
     plot_panel(c, 1, x0, x1, y0, y1, "time [s]", "voltage [V]", 1);
-    plot_line(c, PLOT_S_A, "ocv_V", "open-circuit voltage OCV(SOC)", t, ocv, n);
+    plot_line(c, PLOT_S_A, "ocv_V", thermal ? "open-circuit voltage OCV(SOC, T)"
+                                            : "open-circuit voltage OCV(SOC)", t, ocv, n);
     plot_line(c, PLOT_S_B, "voltage_V", "terminal voltage", t, u, n);
     plot_panel_finish(c);
     const double *d[] = {cur};
@@ -554,6 +560,14 @@ static void draw_battery(plot_ctx *c, const plot_input *in)
     plot_panel(c, 2, x0, x1, y0, y1, "time [s]", "current I [A]", 1);
     plot_line(c, PLOT_S_C, "current_A", "current (> 0 discharging)", t, cur, n);
     plot_panel_finish(c);
+    if (thermal) {
+        const double *e[] = {tb, ta};
+        range_of(e, 2, n, 0, &y0, &y1);
+        plot_panel(c, 3, x0, x1, y0, y1, "time [s]", "temperature [°C]", 1);
+        plot_line(c, PLOT_S_REF, "ambient_C", "ambient", t, ta, n);
+        plot_line(c, PLOT_S_B, "battery_temp_C", "battery pack", t, tb, n);
+        plot_panel_finish(c);
+    }
     scratch_free(&s);
 }
 
@@ -757,7 +771,7 @@ static const plot_kind KINDS[] = {
      "figures 2.6, 2.7", PLOT_SRC_RUN, 1200, 800, check_cvt_map, draw_cvt_map},
     {"power", "motor mechanical vs electrical power; motor electrical vs battery power",
      "figures 3.6, 3.13", PLOT_SRC_RUN, 1200, 900, check_run, draw_power},
-    {"battery", "battery internal resistance, open-circuit and terminal voltage, current",
+    {"battery", "battery internal resistance, open-circuit and terminal voltage, current (and the pack's temperature with the thermal model)",
      "figures 3.7, 3.14", PLOT_SRC_RUN, 1200, 1100, check_run, draw_battery},
     {"soc", "battery state of charge over time",
      "figures 3.8, 3.15", PLOT_SRC_RUN, 1200, 700, check_run, draw_soc},

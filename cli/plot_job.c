@@ -16,6 +16,7 @@ void plot_job_init(plot_job *j)
     j->dt_s = 1.0;
     j->zoom_t0 = j->zoom_t1 = NAN;
     j->trip_soc0 = NAN;
+    j->ambient_C = j->temp0_C = NAN;
     lev_run_options_default(&j->run_opts);
     lev_range_options_default(&j->range_opts);
 }
@@ -123,6 +124,9 @@ int plot_job_load(plot_job *j, const char *cmd, int need_vehicle)
                           &err);
     if (st)
         return fail(cmd, st, &err);
+    if (cli_thermal_options(cmd, &j->veh, &j->run_opts, j->thermal, j->ambient_C,
+                            j->temp0_C))
+        return EXIT_USAGE;
     j->model = malloc(sizeof *j->model);
     if (!j->model)
         return fail(cmd, LEV_E_NOMEM, &err);

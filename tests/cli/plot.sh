@@ -144,4 +144,15 @@ expect 1 "--out DIR" -- "$LEVSIM" report
 expect 1 "--formats" -- "$LEVSIM" report --out "$TMP/r" --formats png,gif
 expect 2 "unknown" -- "$LEVSIM" report --out "$TMP/r2" --cycle nosuchcycle
 check "nothing written for unusable input" test ! -e "$TMP/r2"
+# ---- the temperature model: the pack's temperature in the battery figure ----
+"$LEVSIM" plot battery --ambient-C -7 --cycle WMTC_PART1_REDUCED --out "$TMP/bt.png" \
+  --data "$TMP/bt.csv" --quiet
+"$LEVSIM" run --ambient-C -7 --cycle WMTC_PART1_REDUCED --out "$TMP/bt_run.csv" --quiet
+check "battery figure at -7 °C: 1200x1100" png_ok "$TMP/bt.png" 1200x1100
+check "the pack's temperature drawn is the run's" same battery_temp_C "$TMP/bt.csv" "$TMP/bt_run.csv" battery_temp_C 1 time_s 1
+check "the ambient drawn is -7 °C" same ambient_C "$TMP/bt.csv" "$TMP/bt_run.csv" ambient_C 1 time_s 1
+check "the pack warms from -7 °C" awk -F, '$1 == "battery_temp_C" { y = $3 } END { exit !(y > -6.5) }' "$TMP/bt.csv"
+"$LEVSIM" plot battery --cycle WMTC_PART1_REDUCED --out "$TMP/bt0.png" --data "$TMP/bt0.csv" --quiet
+check "no temperature panel without the model" test "$(grep -c '^battery_temp_C,' "$TMP/bt0.csv")" -eq 0
+expect 1 "--ambient-C 99: not a temperature a road vehicle meets" -- "$LEVSIM" plot battery --ambient-C 99 --out "$TMP/x.png"
 finish
