@@ -695,9 +695,12 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
     /* Coulomb counting; with temperature, over the usable capacity at the
      * pack's temperature, a discharge current weighted by Peukert's law */
     double i_soc = out->current_A;
-    if (p->thermal && i_soc > 0.0 && p->peukert_exponent > 1.0)
-        i_soc *= pow(i_soc / p->peukert_ref_A, p->peukert_exponent - 1.0);
-    out->current_soc_A = i_soc * (cx.inv_cap_As / m->inv_capacity_As);
+    out->current_soc_A = i_soc;
+    if (p->thermal) {
+        if (i_soc > 0.0 && p->peukert_exponent > 1.0)
+            i_soc *= pow(i_soc / p->peukert_ref_A, p->peukert_exponent - 1.0);
+        out->current_soc_A = i_soc * (cx.inv_cap_As / m->inv_capacity_As);
+    }
     s->soc -= i_soc * span * cx.inv_cap_As;
     out->soc = s->soc;
     out->ambient_C = ambient_C;

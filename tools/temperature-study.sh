@@ -49,12 +49,23 @@ done
   echo "temperature-study: cannot run $levsim (set LEVSIM)" >&2; exit 2; }
 
 mkdir -p "$out"
+logs=$(cd "$logs" && pwd)
+out=$(cd "$out" && pwd)
+cc=$logs/bev_changchun
+tw=$logs/renault_twizy
 cd "$here"
 start=$(date +%s)
+# the commit of the source tree when the study starts (the binary is the
+# caller's: build it from that tree); "+ changes" when src/, cli/ or
+# include/ differ from it
+commit=$(git log --oneline 2>/dev/null | head -n 1)
+if [ -n "$(git status --porcelain -- src cli include 2>/dev/null)" ]; then
+  commit="$commit (+ changes in src/, cli/ or include/)"
+fi
 {
   echo "# tools/temperature-study.sh, $(date -u '+%Y-%m-%d %H:%M UTC')"
-  echo "# levsim: $("$levsim" --version 2>&1 | head -n 1)"
-  echo "# source: $(git log --oneline 2>/dev/null | head -n 1)"
+  echo "# levsim: $levsim, $("$levsim" --version 2>&1 | head -n 1)"
+  echo "# source: $commit"
   echo "cd $here"
 } >"$out/commands.sh"
 
@@ -238,7 +249,7 @@ inpar { v = $5; if ($0 ~ /at a bound/) v = v " (bound)"; fit = fit (fit == "" ? 
 {
   echo "# Tables of tools/temperature-study.sh"
   echo
-  git log --oneline 2>/dev/null | head -n 1
+  echo "Source: $commit"
   echo
   echo "## Changchun: energy error, %, after the fit; without = cc-a, with = cc-b"
   echo
