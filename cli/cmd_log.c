@@ -23,8 +23,9 @@ static const char LOG_HELP[] =
     "  --column Q=COL[:U]   map one column (repeatable; after --mapping), e.g.\n"
     "                       --column speed=v_kmh:kmh --column current=I:-A;\n"
     "                       quantities: time speed lat lon alt motor_speed soc\n"
-    "                       current voltage ambient; units: s ms kmh mps deg m rpm\n"
-    "                       radps pct fraction A -A (discharge negative) V C;\n"
+    "                       current voltage ambient aux_power; units: s ms kmh\n"
+    "                       mps deg m rpm radps pct fraction A -A (discharge\n"
+    "                       negative) V C W kW;\n"
     "                       COL none:\n"
     "                       do not use. Unmapped quantities are looked for under\n"
     "                       the standard names (time_s, speed_kmh, lat_deg, ...)\n"
@@ -242,7 +243,7 @@ static int write_resampled(const char *path, lev_log *parts, size_t nparts,
         fputs(",speed_filtered_kmh", f);
     static const char *const COLS[LEV_LOG_QTY_COUNT] = {
         NULL, NULL, "lat_deg", "lon_deg", "alt_m", "motor_rpm", "soc_pct",
-        "current_A", "voltage_V", "ambient_C"};
+        "current_A", "voltage_V", "ambient_C", "aux_power_W"};
     for (int q = 2; q < LEV_LOG_QTY_COUNT; q++)
         if (g0->q[q])
             fprintf(f, ",%s", COLS[q]);

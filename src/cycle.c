@@ -91,6 +91,7 @@ void lev_cycle_free(lev_cycle *c)
     free(c->speed_mps);
     free(c->grade_rad);
     free(c->ambient_C);
+    free(c->aux_W);
     memset(c, 0, sizeof *c);
 }
 

@@ -17,7 +17,7 @@
 
 static const char *const QTY_NAMES[LEV_LOG_QTY_COUNT] = {
     "time", "speed", "lat", "lon", "alt", "motor_speed", "soc", "current",
-    "voltage", "ambient"};
+    "voltage", "ambient", "aux_power"};
 
 /* Accepted spellings of each unit (first is the canonical name). */
 static const struct {
@@ -35,6 +35,7 @@ static const struct {
     {LEV_UNIT_A, "A"},          {LEV_UNIT_A_NEG, "-A"},
     {LEV_UNIT_V, "V"},
     {LEV_UNIT_C, "C"},          {LEV_UNIT_C, "degC"},
+    {LEV_UNIT_W, "W"},          {LEV_UNIT_KW, "kW"},
 };
 #define N_UNIT_WORDS (sizeof UNIT_WORDS / sizeof UNIT_WORDS[0])
 
@@ -44,7 +45,8 @@ static const int QTY_UNITS[LEV_LOG_QTY_COUNT][3] = {
     {LEV_UNIT_DEG, 0, 0},             {LEV_UNIT_DEG, 0, 0},
     {LEV_UNIT_M, 0, 0},               {LEV_UNIT_RPM, LEV_UNIT_RADPS, 0},
     {LEV_UNIT_PCT, LEV_UNIT_FRACTION, 0}, {LEV_UNIT_A, LEV_UNIT_A_NEG, 0},
-    {LEV_UNIT_V, 0, 0},               {LEV_UNIT_C, 0, 0}};
+    {LEV_UNIT_V, 0, 0},               {LEV_UNIT_C, 0, 0},
+    {LEV_UNIT_W, LEV_UNIT_KW, 0}};
 
 /* Standard column names tried, in order, for a quantity not mapped. */
 static const struct {
@@ -79,6 +81,9 @@ static const struct {
     {LEV_LOG_AMBIENT, "ambient_C", LEV_UNIT_C},
     {LEV_LOG_AMBIENT, "amb_temp_C", LEV_UNIT_C},
     {LEV_LOG_AMBIENT, "outside_temp_C", LEV_UNIT_C},
+    {LEV_LOG_AUX, "aux_power_W", LEV_UNIT_W},
+    {LEV_LOG_AUX, "aux_W", LEV_UNIT_W},
+    {LEV_LOG_AUX, "aux_power_kW", LEV_UNIT_KW},
 };
 #define N_STANDARD (sizeof STANDARD / sizeof STANDARD[0])
 
@@ -92,7 +97,7 @@ static const struct {
     {"_m", LEV_UNIT_M},       {"_rpm", LEV_UNIT_RPM},   {"_radps", LEV_UNIT_RADPS},
     {"_pct", LEV_UNIT_PCT},   {"_percent", LEV_UNIT_PCT},
     {"_frac", LEV_UNIT_FRACTION}, {"_v", LEV_UNIT_V},   {"_degc", LEV_UNIT_C},
-    {"_c", LEV_UNIT_C},
+    {"_c", LEV_UNIT_C},       {"_kw", LEV_UNIT_KW},     {"_w", LEV_UNIT_W},
 };
 #define N_SUFFIXES (sizeof SUFFIXES / sizeof SUFFIXES[0])
 
@@ -527,6 +532,7 @@ static double to_si(int unit, double x)
     case LEV_UNIT_RPM: return x * 2.0 * LEV_PI / 60.0;
     case LEV_UNIT_PCT: return x / 100.0;
     case LEV_UNIT_A_NEG: return -x;
+    case LEV_UNIT_KW: return x * 1000.0;
     default: return x;
     }
 }
@@ -718,6 +724,12 @@ static int parse_rows(reader *r, const char **pos, int *number, span *f,
                                 "ambient %g °C is not a temperature a road "
                                 "vehicle meets (-60 to 80 °C): check the "
                                 "field and its unit", x);
+            if (q == LEV_LOG_AUX && !(si >= 0.0 && si < 1e7))
+                return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
+                                r->names[c],
+                                "auxiliary power %g %s: it must be >= 0 (a "
+                                "load) and below 10 MW", x,
+                                r->unit[q] == LEV_UNIT_KW ? "kW" : "W");
             if (!(fabs(si) <= LOG_VALUE_MAX_SI))
                 return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
                                 r->names[c],

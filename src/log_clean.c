@@ -657,6 +657,14 @@ int lev_log_to_cycle(const lev_log *log, double dt_s,
         memcpy(out->ambient_C, log->q[LEV_LOG_AMBIENT],
                log->n * sizeof *out->ambient_C);
     }
+    if (log->q[LEV_LOG_AUX]) {
+        out->aux_W = malloc(log->n * sizeof *out->aux_W);
+        if (!out->aux_W) {
+            lev_cycle_free(out);
+            return lev_fail(err, LEV_E_NOMEM, log->file, 0, "", "out of memory");
+        }
+        memcpy(out->aux_W, log->q[LEV_LOG_AUX], log->n * sizeof *out->aux_W);
+    }
     snprintf(out->name, sizeof out->name, "%s", log->name);
     return LEV_OK;
 }

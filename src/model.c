@@ -531,17 +531,18 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out)
 {
     return lev_step_advance_env(m, s, v_target_mps, grade_rad, m->veh.ambient_C,
-                                dt_s, out);
+                                NAN, dt_s, out);
 }
 
 int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
-                         double grade_rad, double ambient_C, double dt_s,
-                         lev_step *out)
+                         double grade_rad, double ambient_C, double aux_W,
+                         double dt_s, lev_step *out)
 {
     /* comparisons are false for NaN, so this also rejects NaN and inf */
     if (!(v_target_mps >= 0.0 && v_target_mps < 1e3 && grade_rad > -0.8 &&
           grade_rad < 0.8 && dt_s > 0.0 && dt_s < 1e6 &&
-          ambient_C >= LEV_TEMP_MIN_C && ambient_C <= LEV_TEMP_MAX_C))
+          ambient_C >= LEV_TEMP_MIN_C && ambient_C <= LEV_TEMP_MAX_C &&
+          (isnan(aux_W) || (aux_W >= 0.0 && aux_W < 1e7))))
         return LEV_E_INVALID;
     const lev_vehicle *p = &m->veh;
     step_ctx cx;
@@ -581,6 +582,12 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
         cx.p_aux_W += climate;
         cx.p_aux_dc_W = cx.p_aux_W * m->inv_eta_inv;
         cx.inv_cap_As = m->inv_capacity_As / cf;
+    }
+    if (!isnan(aux_W)) {
+        /* a measured auxiliary power replaces the model's, climate included */
+        climate = 0.0;
+        cx.p_aux_W = aux_W;
+        cx.p_aux_dc_W = aux_W * m->inv_eta_inv;
     }
     cx.p_max = cx.ocv * cx.ocv / (4.0 * cx.res);
     cx.inv_p_max = 1.0 / cx.p_max;

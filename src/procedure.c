@@ -160,6 +160,7 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
             double grade = c->grade_rad ? c->grade_rad[i] : v->grade_rad;
             double amb = c->ambient_C ? c->ambient_C[i] : v->ambient_C;
             int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb,
+                                          c->aux_W ? c->aux_W[i] : NAN,
                                           dt, &step);
             if (rc == LEV_E_INVALID) {
                 status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",

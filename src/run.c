@@ -143,9 +143,15 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         lev_step *s = steps_out ? &steps_out[i] : &local;
         double grade = c->grade_rad ? c->grade_rad[i] : m->veh.grade_rad;
         double amb = c->ambient_C ? c->ambient_C[i] : m->veh.ambient_C;
-        int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb, dt, s);
+        int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb,
+                                          c->aux_W ? c->aux_W[i] : NAN, dt, s);
         if (rc == LEV_E_INVALID) {
-            if (!(amb >= LEV_TEMP_MIN_C && amb <= LEV_TEMP_MAX_C))
+            double aux_i = c->aux_W ? c->aux_W[i] : 0.0;
+            if (!(aux_i >= 0.0 && aux_i < 1e7))
+                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "aux_W",
+                                  "sample %zu: auxiliary power %g W is not a "
+                                  "load (>= 0, below 10 MW)", i + 1, aux_i);
+            else if (!(amb >= LEV_TEMP_MIN_C && amb <= LEV_TEMP_MAX_C))
                 status = lev_fail(err, LEV_E_INVALID, c->name, 0, "ambient_C",
                                   "sample %zu: ambient %g °C is not one a road "
                                   "vehicle meets (-60 to 80 °C)", i + 1, amb);

@@ -51,7 +51,7 @@ static void test_off_is_core(void)
         memset(&sa, 0, sizeof sa); /* padding compares equal */
         memset(&sb, 0, sizeof sb);
         lev_step_advance(&model, &a, v[i], 0.0, 1.0, &sa);
-        lev_step_advance_env(&model, &b, v[i], 0.0, -25.0, 1.0, &sb);
+        lev_step_advance_env(&model, &b, v[i], 0.0, -25.0, NAN, 1.0, &sb);
         CHECK_NEAR(sb.ambient_C, -25.0, 0.0);
         sb.ambient_C = sa.ambient_C;
         same &= memcmp(&sa, &sb, sizeof sa) == 0;
@@ -157,9 +157,9 @@ static void test_heat_balance(void)
     lev_step out;
     double tau = mc / veh.battery_ua_WpK; /* s */
     int n = (int)(40 * tau / 60.0);
-    lev_step_advance_env(&model, &st, 0.0, 0.0, 0.0, 60.0, &out); /* initial */
+    lev_step_advance_env(&model, &st, 0.0, 0.0, 0.0, NAN, 60.0, &out); /* initial */
     for (int i = 0; i < n; i++)
-        lev_step_advance_env(&model, &st, 0.0, 0.0, 0.0, 60.0, &out);
+        lev_step_advance_env(&model, &st, 0.0, 0.0, 0.0, NAN, 60.0, &out);
     CHECK_NEAR(out.battery_temp_C, 0.0 + out.loss_battery_W / veh.battery_ua_WpK,
                1e-3);
     CHECK_NEAR(out.heat_to_env_W, out.loss_battery_W, 1e-3);
@@ -168,8 +168,8 @@ static void test_heat_balance(void)
     st.battery_temp_C = 30.0;
     veh.aux_power_W = 0.0;
     CHECK(lev_model_init(&model, &veh, NULL) == LEV_OK);
-    lev_step_advance_env(&model, &st, 0.0, 0.0, 10.0, 100.0, &out);
-    lev_step_advance_env(&model, &st, 0.0, 0.0, 10.0, 100.0, &out);
+    lev_step_advance_env(&model, &st, 0.0, 0.0, 10.0, NAN, 100.0, &out);
+    lev_step_advance_env(&model, &st, 0.0, 0.0, 10.0, NAN, 100.0, &out);
     CHECK_NEAR(out.battery_temp_C, 10.0 + 20.0 * exp(-100.0 / tau), 1e-9);
 }
 
@@ -305,9 +305,9 @@ static void test_bad(void)
     lev_state st;
     lev_state_init(&model, &st, 0.9);
     lev_step out;
-    CHECK(lev_step_advance_env(&model, &st, 1.0, 0.0, -70.0, 1.0, &out) == LEV_E_INVALID);
-    CHECK(lev_step_advance_env(&model, &st, 1.0, 0.0, NAN, 1.0, &out) == LEV_E_INVALID);
-    CHECK(lev_step_advance_env(&model, &st, 1.0, 0.0, 85.0, 1.0, &out) == LEV_E_INVALID);
+    CHECK(lev_step_advance_env(&model, &st, 1.0, 0.0, -70.0, NAN, 1.0, &out) == LEV_E_INVALID);
+    CHECK(lev_step_advance_env(&model, &st, 1.0, 0.0, NAN, NAN, 1.0, &out) == LEV_E_INVALID);
+    CHECK(lev_step_advance_env(&model, &st, 1.0, 0.0, 85.0, NAN, 1.0, &out) == LEV_E_INVALID);
 
     lev_vehicle v2 = veh;
     v2.ambient_C = 90.0;
@@ -347,8 +347,45 @@ static void test_bad(void)
     lev_cycle_free(&c);
 }
 
+/* a logged auxiliary power replaces aux.power_W and the climate load */
+static void test_logged_aux(void)
+{
+    lev_error err;
+    lev_cycle c;
+    CHECK(lev_cycle_builtin("ECE15", 1.0, &c, &err) == LEV_OK);
+    lev_run_options o;
+    lev_run_options_default(&o);
+    lev_summary a, b;
+    lev_vehicle_default(&veh);
+    veh.aux_power_W = 1000.0;
+    CHECK(lev_model_init(&model, &veh, &err) == LEV_OK);
+    CHECK(lev_run(&model, &c, &o, NULL, &a, &err) == LEV_OK);
+    c.aux_W = malloc(c.n * sizeof *c.aux_W);
+    for (size_t i = 0; i < c.n; i++)
+        c.aux_W[i] = 1000.0;
+    lev_vehicle_default(&veh); /* aux 200 W, replaced by the log's */
+    CHECK(lev_model_init(&model, &veh, &err) == LEV_OK);
+    CHECK(lev_run(&model, &c, &o, NULL, &b, &err) == LEV_OK);
+    CHECK(a.soc_final == b.soc_final);
+    CHECK(a.e_aux_J == b.e_aux_J);
+    /* with the thermal model in the cold and a heater: no climate load on
+     * top of what was measured */
+    CHECK(lev_vehicle_preset("changchun", &veh, &err) == LEV_OK);
+    veh.thermal = 1;
+    veh.ambient_C = -5.0;
+    CHECK(lev_model_init(&model, &veh, &err) == LEV_OK);
+    CHECK(lev_run(&model, &c, &o, NULL, &b, &err) == LEV_OK);
+    CHECK_NEAR(b.e_climate_J, 0.0, 0.0);
+    CHECK_NEAR(b.e_aux_J, 1000.0 * b.duration_s, 1e-6);
+    c.aux_W[7] = -1.0;
+    CHECK(lev_run(&model, &c, &o, NULL, &b, &err) == LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "sample 8: auxiliary power -1 W");
+    lev_cycle_free(&c);
+}
+
 int main(void)
 {
+    test_logged_aux();
     test_off_is_core();
     test_flat_is_core();
     test_directions();

@@ -262,6 +262,17 @@ inpar { v = $5; if ($0 ~ /at a bound/) v = v " (bound)"; fit = fit (fit == "" ? 
     awk -v lo=12 -v hi=20 -v want=none -v xcol=climate_kWh -v xfmt=%.3f -v xlbl= -v mcol="E measured, kWh" -v unit="error, %" \
       "$tables_awk" "$out/cc-validate.csv" "$out/cc-a.csv" "$out/cc-$v.csv" | sed '1,3d'
   done
+  echo "Short trips (6-8 km), mean energy error after the fit, %:"
+  echo
+  echo "| run | trips 001-005 (19-27 C) | trips 006-015 (5-14 C) |"
+  echo "|---|---|---|"
+  for v in a b; do
+    awk -F, -v run="cc-$v" 'FNR > 1 { n = substr($1, 6) + 0
+        if (n <= 5) { w += $5; nw++ } else if (n <= 15) { c += $5; nc++ } }
+      END { printf "| %s | %+.2f (n %d) | %+.2f (n %d) |\n", run, w / nw, nw, c / nc, nc }' \
+      "$out/cc-$v.csv"
+  done
+  echo
   echo "## Changchun fits (objective: RMS energy error, %, before -> after)"
   echo
   echo "| run | fitted | train | test |"

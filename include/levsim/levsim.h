@@ -288,6 +288,8 @@ typedef struct lev_cycle {
     double *speed_mps;    /* n values                                     */
     double *grade_rad;    /* n values, or NULL: use the vehicle's grade    */
     double *ambient_C;    /* n values, or NULL: the vehicle's ambient_C    */
+    double *aux_W;        /* n values (a logged auxiliary power), or NULL:
+                             the vehicle's aux.power_W and climate load   */
 } lev_cycle;
 
 /* Built-in cycle names (NULL-terminated) and their one-line descriptions. */
@@ -472,11 +474,14 @@ int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out);
 
 /* The same at an ambient temperature ambient_C (lev_step_advance uses the
- * vehicle's ambient_C).  Without the vehicle's thermal model the ambient
- * only goes to the step's output; LEV_E_INVALID beyond -60 .. 80 °C. */
+ * vehicle's ambient_C) and, when aux_W is not NAN, with a measured
+ * auxiliary power aux_W (W, >= 0) in place of aux.power_W and the climate
+ * load.  Without the vehicle's thermal model the ambient only goes to the
+ * step's output.  LEV_E_INVALID beyond -60 .. 80 °C, or for a negative or
+ * infinite aux_W. */
 int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
-                         double grade_rad, double ambient_C, double dt_s,
-                         lev_step *out);
+                         double grade_rad, double ambient_C, double aux_W,
+                         double dt_s, lev_step *out);
 
 /* The pack at SOC soc and temperature temp_C as the thermal model reads
  * it: OCV, R and the usable-capacity factor (outputs may be NULL);

@@ -46,6 +46,8 @@ typedef enum lev_log_qty {
     LEV_LOG_VOLTAGE,     /* battery voltage, V                               */
     LEV_LOG_AMBIENT,     /* ambient (outside air) temperature, °C; values
                             beyond -60 .. 80 °C are refused with the line   */
+    LEV_LOG_AUX,         /* auxiliary (low-voltage, climate) electric power,
+                            W; negative values are refused with the line    */
     LEV_LOG_QTY_COUNT
 } lev_log_qty;
 
@@ -66,6 +68,8 @@ typedef enum lev_log_unit {
     LEV_UNIT_A_NEG,      /* current: A, discharge negative (the log's sign)  */
     LEV_UNIT_V,          /* voltage: volts                                   */
     LEV_UNIT_C,          /* temperature: degrees Celsius                     */
+    LEV_UNIT_W,          /* power: watts                                     */
+    LEV_UNIT_KW,         /* power: kilowatts                                 */
     LEV_UNIT_COUNT
 } lev_log_unit;
 
@@ -301,7 +305,7 @@ int lev_log_grade(const lev_log *log, size_t seg, double window_m,
  * speed, a speed above LEV_CYCLE_SPEED_MAX_MPS (cleaning flags those above
  * its speed_max_mps but keeps them) or a grade beyond +-0.8 rad is
  * LEV_E_INVALID with the row.  A logged ambient temperature becomes the
- * cycle's ambient_C. */
+ * cycle's ambient_C, a logged auxiliary power its aux_W. */
 int lev_log_to_cycle(const lev_log *log, double dt_s,
                      const double *grade_rad, lev_cycle *out, lev_error *err);
 
