@@ -50,7 +50,7 @@ static void csv_num(FILE *f, double x)
 
 static int write_table(const char *path, const lev_trip *trips,
                        char **paths, const int *load_st, const vc_result *res,
-                       size_t n)
+                       size_t n, int thermal)
 {
     cli_out o;
     if (cli_out_open(&o, path))
@@ -111,7 +111,8 @@ static int write_table(const char *path, const lev_trip *trips,
         csv_num(f, v->current_meas_rms_A);
         csv_num(f, v->run.time_outside_band_s);
         csv_num(f, v->run.ambient_mean_C);
-        csv_num(f, v->run.battery_temp_end_C);
+        /* a pack temperature only where the model has one */
+        csv_num(f, thermal ? v->run.battery_temp_end_C : NAN);
         csv_num(f, v->run.e_climate_J / 3.6e6);
         fputc('\n', f);
     }
@@ -346,7 +347,7 @@ int cmd_validate(int argc, char **argv)
             overall(stdout, rows[k].what, col, trips, n, work, rows[k].prec);
         }
     }
-    if (out && write_table(out, trips, c.logs.item, load_st, res, n))
+    if (out && write_table(out, trips, c.logs.item, load_st, res, n, veh.thermal))
         rc = EXIT_OUTPUT;
     if (series && write_series(series, trips, load_st, res, steps, n))
         rc = EXIT_OUTPUT;

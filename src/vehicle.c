@@ -397,11 +397,12 @@ static void preset_changchun(lev_vehicle *v)
     v->capacity_Ah = 150.0;
     lev_build_li_ion_tables(v, 96, 150.0, 0.10);
     /* temperature: a 57.6 kWh NMC pack of about 400 kg at 1000 J/(kg K),
-     * 10 W/K to ambient; cabin heating by a PTC heater (COP 1) of 150 W
-     * per kelvin below 19 °C up to 5 kW, air conditioning (COP ~2.5) of
-     * 60 W per kelvin above 23 °C up to 2.5 kW: a mid-size car's cabin
-     * loss of ~150 W/K (assumed; calibrated on the Changchun logs in
-     * docs/temperature.md) */
+     * 10 W/K to ambient.  Climate: heating 12 W/K below 19 °C, calibrated
+     * on the Changchun logs (docs/temperature-data.md: 11.75 W/K with the
+     * motor-loss scale and aux fitted alongside; 150 W/K, a resistive
+     * heater for a whole cabin, put the cold trips 67-94 % too high: the
+     * drivers heated little at 6-14 °C), at most 5 kW; air conditioning
+     * (COP ~2.5) of 60 W per kelvin above 23 °C up to 2.5 kW, assumed */
     temperature_tables(v, LI_CAP, LI_R, 0.0);
     v->peukert_exponent = 1.0;
     v->peukert_ref_A = 150.0;
@@ -410,7 +411,7 @@ static void preset_changchun(lev_vehicle *v)
     v->battery_ua_WpK = 10.0;
     v->comfort_C = 21.0;
     v->climate_deadband_K = 4.0;
-    v->heating_WpK = 150.0;
+    v->heating_WpK = 12.0;
     v->heating_max_W = 5000.0;
     v->cooling_WpK = 60.0;
     v->cooling_max_W = 2500.0;

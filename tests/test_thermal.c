@@ -205,8 +205,10 @@ static void test_climate(void)
 {
     lev_error err;
     CHECK(lev_vehicle_preset("changchun", &veh, &err) == LEV_OK);
+    CHECK_NEAR(veh.heating_WpK, 12.0, 0.0); /* the calibrated default */
     /* comfort 21 °C, band 4 K: heating 150 W/K below 19 °C up to 5 kW,
      * cooling 60 W/K above 23 °C up to 2.5 kW */
+    veh.heating_WpK = 150.0;
     CHECK_NEAR(lev_climate_power_W(&veh, 10.0), 150.0 * 9.0, 1e-9);
     CHECK_NEAR(lev_climate_power_W(&veh, -30.0), 5000.0, 1e-9);
     CHECK_NEAR(lev_climate_power_W(&veh, 21.0), 0.0, 0.0);
