@@ -235,6 +235,14 @@ static void summary_table(FILE *f, const plot_job *j)
     row(f, "steps at the governed top speed", "", "%.0f", (double)s->n_speed_limit);
     row(f, "steps with the motor derated", "", "%.0f", (double)s->n_derated);
     row(f, "energy audit residual", "%", "%.2e", s->audit_residual_pct);
+    if (j->veh.thermal) { /* docs/temperature.md */
+        row(f, "ambient (mean)", "°C", "%.1f", s->ambient_mean_C);
+        row(f, "battery pack at the start", "°C", "%.2f", s->battery_temp_start_C);
+        row(f, "battery pack at the end", "°C", "%.2f", s->battery_temp_end_C);
+        row(f, "climate load (heating, cooling)", "Wh", "%.2f", s->e_climate_J / Wh);
+        row(f, "steps with the pack beyond a temperature table", "", "%.0f",
+            (double)s->n_temp_outside);
+    }
     if (j->run_status == LEV_E_DEPLETED)
         row_text(f, "the battery reached its SOC floor", j->run_message);
     fputs("</table>\n", f);

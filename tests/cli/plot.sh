@@ -155,4 +155,7 @@ check "the pack warms from -7 °C" awk -F, '$1 == "battery_temp_C" { y = $3 } EN
 "$LEVSIM" plot battery --cycle WMTC_PART1_REDUCED --out "$TMP/bt0.png" --data "$TMP/bt0.csv" --quiet
 check "no temperature panel without the model" test "$(grep -c '^battery_temp_C,' "$TMP/bt0.csv")" -eq 0
 expect 1 "--ambient-C 99: not a temperature a road vehicle meets" -- "$LEVSIM" plot battery --ambient-C 99 --out "$TMP/x.png"
+"$LEVSIM" report --ambient-C -7 --out "$TMP/rt" --formats png --no-range --quiet
+check "report at -7 °C: the pack's temperature in the summary" grep -q "battery pack at the end" "$TMP/rt/index.html"
+check "report at -7 °C: its battery figure has the temperature" grep -q "^battery_temp_C," "$TMP/rt/data/battery.csv"
 finish
