@@ -30,7 +30,11 @@ static const char FIT_HELP[] =
     "                       voltage but no SOC), current-rms\n"
     "  --aggregate A        rms (default), mean or max over the trips\n"
     "  --max-evals N        objective evaluations at most; default 200 per\n"
-    "                       parameter\n"
+    "                       parameter (per start)\n"
+    "  --starts N           N independent starts: the given one, then N - 1\n"
+    "                       points of a Halton sequence over the bounds; the\n"
+    "                       best fit wins (a local fit can stop in a poor\n"
+    "                       corner); default 1\n"
     "split by trip:\n"
     "  --train LOG          a training trip (repeatable; the LOG arguments are\n"
     "                       training trips when --test is given)\n"
@@ -71,12 +75,13 @@ int cmd_fit(int argc, char **argv)
     params.n = train_l.n = test_l.n = 0;
     const char *out = NULL, *vehicle_out = NULL, *metric_name = NULL,
                *agg_name = NULL;
-    double fraction = NAN, seed = 1.0, max_evals = 0.0;
+    double fraction = NAN, seed = 1.0, max_evals = 0.0, starts = 1.0;
     int quiet = 0;
     const cli_option extra[] = {{"--param", CLI_LIST, &params},
                                 {"--metric", CLI_STRING, &metric_name},
                                 {"--aggregate", CLI_STRING, &agg_name},
                                 {"--max-evals", CLI_NUMBER, &max_evals},
+                                {"--starts", CLI_NUMBER, &starts},
                                 {"--train", CLI_LIST, &train_l},
                                 {"--test", CLI_LIST, &test_l},
                                 {"--test-fraction", CLI_NUMBER, &fraction},
@@ -104,6 +109,11 @@ int cmd_fit(int argc, char **argv)
         fputs("levsim fit: no held-out trips: a fit reported on its own "
               "training trips does not count; give --test LOG (repeatable) or "
               "--test-fraction F\n",
+              stderr);
+        return EXIT_USAGE;
+    }
+    if (!(starts >= 1.0 && starts <= 1000.0 && starts == floor(starts))) {
+        fputs("levsim fit: --starts must be a whole number from 1 to 1000\n",
               stderr);
         return EXIT_USAGE;
     }
@@ -255,6 +265,7 @@ int cmd_fit(int argc, char **argv)
     lev_nm_options nmo;
     lev_nm_options_default(&nmo);
     nmo.max_evals = (int)max_evals;
+    nmo.starts = (int)starts;
     lev_fit_result fr;
     double t0 = vc_now_s();
     int st = lev_fit_nelder_mead(&ps, vc_fit_objective, &fit, &nmo, &fr, &err);
@@ -289,11 +300,22 @@ int cmd_fit(int argc, char **argv)
                    "seed %.0f)\n",
                    ntest, c.logs.n, fraction, seed);
         printf("Nelder-Mead: %d evaluations, %d iterations, %s (%d restart%s), "
-               "%.2f s on %d thread%s, %zu steps\n\n",
+               "%.2f s on %d thread%s, %zu steps\n",
                fr.evals, fr.iterations,
                fr.converged ? "converged" : "stopped at --max-evals",
                fr.restarts, fr.restarts == 1 ? "" : "s", secs, nthreads,
                nthreads == 1 ? "" : "s", fit.steps_run);
+        if (nmo.starts > 1)
+            printf("best of %d starts: %s\n", nmo.starts,
+                   fr.best_start ? "a Halton point of the box"
+                                 : "the given start");
+        int any_bound = 0;
+        for (int j = 0; j < ps.n; j++)
+            any_bound |= fr.at_bound[j];
+        if (any_bound && nmo.starts == 1)
+            printf("a parameter ended on its bound: widen it, or try --starts N "
+                   "(a local fit can stop at a bound it could leave)\n");
+        putchar('\n');
     }
     printf("%-28s %12s %12s %12s %12s\n", "parameter", "low", "high", "start",
            "fitted");

@@ -525,6 +525,21 @@ void lev_nm_options_default(lev_nm_options *o)
     o->ftol = 1e-7;
     o->step = 0.1;
     o->restarts = 2;
+    o->starts = 1;
+}
+
+/* Point k (>= 1) of the Halton sequence in dimension d (< LEV_PARAMS_MAX):
+ * the radical inverse of k in the d-th prime base. */
+static double halton(int k, int d)
+{
+    static const int PRIMES[LEV_PARAMS_MAX] = {2, 3, 5, 7, 11, 13, 17, 19};
+    double f = 1.0, r = 0.0;
+    int b = PRIMES[d];
+    for (int i = k; i > 0; i /= b) {
+        f /= b;
+        r += f * (i % b);
+    }
+    return r;
 }
 
 typedef struct nm {
@@ -707,20 +722,45 @@ int lev_fit_nelder_mead(const lev_param_set *s, lev_objective_fn fn,
         r->x_start[k] = p->start;
     }
     memcpy(w.best_u, u0, sizeof u0);
-    int converged = 0, rc;
-    rc = nm_run(&w, u0, o.step, o.xtol, o.ftol, &r->iterations, &converged);
-    r->f_start = w.first_f; /* the start point is evaluated first */
-    while (!rc && converged && r->restarts < o.restarts &&
-           w.evals < w.max_evals) {
-        double before = w.best_f;
-        double ub[LEV_PARAMS_MAX];
-        memcpy(ub, w.best_u, sizeof ub);
-        rc = nm_run(&w, ub, o.step, o.xtol, o.ftol, &r->iterations,
-                    &converged);
-        r->restarts++;
-        if (!(w.best_f < before - o.ftol))
-            break;
+    if (o.starts < 1 || o.starts > 1000)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "starts",
+                        "the number of starts must be from 1 to 1000, is %d",
+                        o.starts);
+    int converged = 0, rc = LEV_OK, best_conv = 0;
+    double best_before = INFINITY;
+    for (int start = 0; start < o.starts && !rc; start++) {
+        double us[LEV_PARAMS_MAX];
+        if (start == 0) {
+            memcpy(us, u0, sizeof us);
+        } else {
+            /* each start has a budget of its own */
+            w.max_evals = w.evals + o.max_evals;
+            for (int k = 0; k < s->n; k++)
+                us[k] = halton(start, k);
+        }
+        rc = nm_run(&w, us, o.step, o.xtol, o.ftol, &r->iterations, &converged);
+        if (start == 0)
+            r->f_start = w.first_f; /* the start point is evaluated first */
+        int restarts = 0;
+        while (!rc && converged && restarts < o.restarts &&
+               w.evals < w.max_evals) {
+            double before = w.best_f;
+            double ub[LEV_PARAMS_MAX];
+            memcpy(ub, w.best_u, sizeof ub);
+            rc = nm_run(&w, ub, o.step, o.xtol, o.ftol, &r->iterations,
+                        &converged);
+            restarts++;
+            r->restarts++;
+            if (!(w.best_f < before - o.ftol))
+                break;
+        }
+        if (w.best_f < best_before) {
+            best_before = w.best_f;
+            r->best_start = start;
+            best_conv = converged;
+        }
     }
+    converged = best_conv;
     if (rc)
         return rc;
     r->evals = w.evals;

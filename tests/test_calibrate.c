@@ -192,6 +192,47 @@ static int failing_fn(void *ctx, const double *x, double *f, lev_error *err)
     return LEV_OK;
 }
 
+/* Two basins on [0, 1]: a shallow one at 0.15 (f = 1) next to the start,
+ * the deep one at 0.8 (f = 0) behind a ridge. */
+static int two_basins_fn(void *ctx, const double *x, double *f, lev_error *err)
+{
+    (void)ctx;
+    (void)err;
+    double a = (x[0] - 0.15) / 0.08, b = (x[0] - 0.8) / 0.08;
+    *f = 2.0 - exp(-a * a) - 2.0 * exp(-b * b);
+    return LEV_OK;
+}
+
+static void test_multi_start(void)
+{
+    static lev_param_set s;
+    memset(&s, 0, sizeof s);
+    s.n = 1;
+    snprintf(s.p[0].key, sizeof s.p[0].key, "x");
+    s.p[0].lo = 0.0;
+    s.p[0].hi = 1.0;
+    s.p[0].start = 0.1;
+    lev_fit_result r;
+    lev_error err;
+    /* from the start next to the shallow basin, one start stays there */
+    CHECK_INT(lev_fit_nelder_mead(&s, two_basins_fn, NULL, NULL, &r, &err), LEV_OK);
+    CHECK_NEAR(r.x[0], 0.15, 0.01);
+    CHECK_INT(r.best_start, 0);
+    /* Halton points 1..7 of base 2 are 0.5, 0.25, 0.75, ...: 0.75 lies in
+     * the deep basin */
+    lev_nm_options o;
+    lev_nm_options_default(&o);
+    o.starts = 8;
+    CHECK_INT(lev_fit_nelder_mead(&s, two_basins_fn, NULL, &o, &r, &err), LEV_OK);
+    CHECK_NEAR(r.x[0], 0.8, 0.01);
+    CHECK(r.f < 0.05);
+    CHECK(r.best_start >= 1);
+    o.starts = 0;
+    CHECK_INT(lev_fit_nelder_mead(&s, two_basins_fn, NULL, &o, &r, &err),
+              LEV_E_INVALID);
+    CHECK_CONTAINS(err.message, "starts");
+}
+
 static void test_nelder_mead(void)
 {
     static lev_param_set s;
@@ -478,6 +519,7 @@ int main(void)
     test_grid();
     test_bounds_and_scales();
     test_nelder_mead();
+    test_multi_start();
     test_recovery();
     test_split();
     return CHECK_DONE();

@@ -348,6 +348,10 @@ typedef struct lev_nm_options {
     double step;        /* initial simplex edge in units of each range, 0.1 */
     int restarts;       /* fresh simplices around the best point after
                            convergence while they improve it, default 2   */
+    int starts;         /* independent starts: the parameters' start, then
+                           starts - 1 points of a Halton sequence over the
+                           box, each with max_evals of its own; the best
+                           result wins.  Default 1                        */
 } lev_nm_options;
 
 void lev_nm_options_default(lev_nm_options *o);
@@ -359,6 +363,7 @@ typedef struct lev_fit_result {
     double f_start;
     int evals, iterations, restarts;
     int converged;                /* 1: tolerances met; 0: max_evals      */
+    int best_start;               /* 0: the given start; k: Halton point k */
     int at_bound[LEV_PARAMS_MAX]; /* 1 when the best x[k] is on a bound   */
 } lev_fit_result;
 
