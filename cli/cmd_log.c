@@ -416,7 +416,8 @@ int cmd_log(int argc, char **argv)
             fprintf(stderr, "levsim log: %s: %s\n", path, err.message);
         else
             fprintf(stderr, "levsim log: %s\n", err.message);
-        rc = EXIT_INPUT;
+        /* a bad --column is a usage error, like a bad --filter */
+        rc = strcmp(err.file, "--column") == 0 ? EXIT_USAGE : EXIT_INPUT;
         goto done;
     }
 

@@ -40,7 +40,7 @@ static int fail_log(const char *cmd, const char *path, int st,
         fprintf(stderr, "levsim %s: %s: %s\n", cmd, path, m);
     else
         fprintf(stderr, "levsim %s: %s\n", cmd, m);
-    return EXIT_INPUT;
+    return strcmp(err->file, "--column") == 0 ? EXIT_USAGE : EXIT_INPUT;
 }
 
 /* The log read, mapped and cleaned as levsim log reads it by default (gaps

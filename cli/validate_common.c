@@ -632,7 +632,7 @@ int vc_cli_setup(const char *cmd, vc_cli *c, lev_vehicle *veh,
         st = vc_mapping(c->mapping, c->columns.item, c->columns.n, map, &err);
     if (st) {
         vc_print_error(cmd, &err, st);
-        return EXIT_INPUT;
+        return strcmp(err.file, "--column") == 0 ? EXIT_USAGE : EXIT_INPUT;
     }
     return EXIT_OK_;
 }
