@@ -213,7 +213,7 @@ int lev_log_mapping_set(lev_log_mapping *m, const char *assignment,
     if (qty < 0)
         return lev_fail(err, LEV_E_UNKNOWN, file, line, qname,
                         "unknown quantity '%s'; quantities: time, speed, lat, "
-                        "lon, alt, motor_speed, soc, current, voltage",
+                        "lon, alt, motor_speed, soc, current, voltage, ambient, aux_power",
                         qname);
 
     const char *cb = eq + 1, *ce = eq + 1 + strlen(eq + 1);

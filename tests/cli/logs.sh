@@ -75,8 +75,8 @@ expect 2 "no motor speed column" -- "$LEVSIM" cvt --log "$T3"
 expect 1 "no log given" -- "$LEVSIM" log
 expect 2 "cannot open" -- "$LEVSIM" log --log "$TMP/none.csv"
 expect 2 "column 'velocity' (mapped to speed) is not in the header" -- "$LEVSIM" log --log "$T3" --column speed=velocity:kmh
-expect 2 "unknown unit 'mph'" -- "$LEVSIM" log --log "$T3" --column speed=speed_kmh:mph
-expect 2 "--column: sped: unknown quantity" -- "$LEVSIM" log --log "$T3" --column sped=speed_kmh
+expect 1 "unknown unit 'mph'" -- "$LEVSIM" log --log "$T3" --column speed=speed_kmh:mph
+expect 1 "--column: sped: unknown quantity" -- "$LEVSIM" log --log "$T3" --column sped=speed_kmh
 printf 'time_s,speed_kmh\n0,0\n1,5\n2,fast\n' > "$TMP/text.csv"
 expect 2 "text.csv:4: speed_kmh: 'fast' is not a number" -- "$LEVSIM" log --log "$TMP/text.csv"
 printf '' > "$TMP/empty.csv"
