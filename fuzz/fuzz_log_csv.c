@@ -131,6 +131,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
     }
 
+#ifdef LEVSIM_FUZZING
+    /* a log spanning more than 2e4 s resamples into that many samples:
+     * correct (up to the 1e7 cap) but slow, so the libFuzzer build skips
+     * it (a campaign's slow unit, 9.6e6 s); the replay runs every input */
+    if (clean.n > 0 && clean.q[LEV_LOG_TIME] &&
+        !(clean.q[LEV_LOG_TIME][clean.n - 1] - clean.q[LEV_LOG_TIME][0] < 2e4))
+        goto done;
+#endif
     st = lev_log_resample(&clean, 0, 1.0, &one, &err);
     if (st) {
         fuzz_check_error(st, &err);
