@@ -558,6 +558,14 @@ static int unknown_key(ctx *c, int line, int sect, const char *name)
                            "unknown key '%s' in [%s]; it belongs in [%s]",
                            name, SECTION_NAMES[sect], SECTION_NAMES[s]);
     }
+    size_t nl = strlen(name);
+    if ((nl > 6 && strcmp(name + nl - 6, ".scale") == 0) ||
+        (nl > 11 && strcmp(name + nl - 11, ".loss_scale") == 0))
+        return fail_at(c, LEV_E_UNKNOWN, line, field,
+                       "'%s' is a parameter of levsim sweep and levsim fit "
+                       "(--param %s=...), not a vehicle key: set the table "
+                       "itself, or write the scaled vehicle with levsim fit "
+                       "--vehicle-out", field, field);
     int k = nearest_key(sect, name);
     if (k >= 0)
         return fail_at(c, LEV_E_UNKNOWN, line, field,
