@@ -343,9 +343,15 @@ int cmd_range(int argc, char **argv)
                 AMBIENTS_MAX);
         return EXIT_USAGE;
     }
-    for (int k = 0; k < namb; k++)
+    for (int k = 0; k < namb; k++) {
         if (cli_parse_double("range", "--ambient-C", ambients.item[k], &amb[k]))
             return EXIT_USAGE;
+        if (!(amb[k] >= LEV_TEMP_MIN_C && amb[k] <= LEV_TEMP_MAX_C)) {
+            fprintf(stderr, "levsim range: --ambient-C %g: not a temperature a "
+                    "road vehicle meets (-60 to 80 °C)\n", amb[k]);
+            return EXIT_USAGE;
+        }
+    }
     if (namb > 1 && (table || out)) {
         fprintf(stderr, "levsim range: --%s takes the test at one ambient "
                 "temperature; give one --ambient-C (or run once per "

@@ -104,6 +104,16 @@ int cmd_run(int argc, char **argv)
     }
     if (!quiet)
         print_summary(stdout, &veh, &cyc, &sum, &opts, &derived);
+    if (sum.n_aux_limit) {
+        /* the pack cannot even feed the auxiliaries: results stand, but the
+         * run is not one of a usable vehicle */
+        fprintf(stderr, "levsim run: on %zu steps the auxiliaries (aux.power_W, "
+                "the climate load or the logged aux) asked more than the battery "
+                "can give (OCV^2/4R); they were held there and the motor got "
+                "nothing: lower the load, or check the pack's resistance at this "
+                "temperature\n", sum.n_aux_limit);
+        rc = EXIT_INPUT;
+    }
     if (fabs(sum.audit_residual_pct) > 0.1) {
         fprintf(stderr, "levsim run: the energy audit does not close: residual "
                         "%.3g %% of the battery throughput\n", sum.audit_residual_pct);

@@ -47,7 +47,7 @@ int cli_out_close(cli_out *o)
 static const char *const FLAG_NAMES[] = {
     "torque_limit", "friction", "derated", "battery_limit", "speed_limit",
     "trace_miss", "regen_blocked", "map_outside", "stall", "depleted",
-    "temp_outside"};
+    "temp_outside", "aux_limit"};
 
 static void write_flags(FILE *f, unsigned flags)
 {
@@ -216,6 +216,7 @@ int write_summary_json(const char *path, const lev_vehicle *v,
     jnum(f, "climate_energy_kWh", s->e_climate_J / kWh, 0);
     jnum(f, "charge_soc_Ah", s->charge_soc_Ah, 0);
     jnum(f, "steps_temp_outside_tables", (double)s->n_temp_outside, 0);
+    jnum(f, "steps_aux_limited", (double)s->n_aux_limit, 0);
     jnum(f, "depleted", s->depleted, 0);
     jnum(f, "depleted_time_s", s->depleted ? s->depleted_time_s : NAN, 1);
     fputs("}\n", f);
@@ -289,6 +290,10 @@ void print_summary(FILE *f, const lev_vehicle *v, const lev_cycle *c,
                        "lay outside a temperature table, its end value was used\n",
                     s->n_temp_outside);
     }
+    if (s->n_aux_limit)
+        fprintf(f, "\nauxiliaries held on %zu steps: the climate load or the logged "
+                   "aux asked more than the pack could give (OCV^2/4R); held there, "
+                   "the motor got nothing\n", s->n_aux_limit);
     fprintf(f, "\nenergy audit [Wh]: battery internal energy = wheels + losses\n");
     fprintf(f, "  battery internal   %10.3f\n", s->e_battery_chem_J / Wh);
     fprintf(f, "  wheels (net)       %10.3f\n", (s->e_wheel_pos_J + s->e_wheel_neg_J) / Wh);

@@ -214,6 +214,7 @@ int plot_job_trip(plot_job *j, const char *cmd)
         vo.soc0_source = LEV_SOC0_GIVEN;
         vo.soc0 = j->trip_soc0;
     }
+    vo.run.battery_temp0_C = j->temp0_C; /* NAN: the log's first ambient */
     st = lev_validate(j->model, &j->trip, &vo, j->trip_steps, &j->val, &err);
     if (st)
         return fail_trip(j, cmd, st, &err);
@@ -302,6 +303,7 @@ int plot_job_sensitivity(plot_job *j, const char *cmd,
     lev_validate_options_default(&vo);
     vo.soc0_source = LEV_SOC0_GIVEN; /* every combination from the same SOC */
     vo.soc0 = j->val.soc0;
+    vo.run.battery_temp0_C = j->temp0_C;
     vo.run.band_speed_mps = j->run_opts.band_speed_mps;
     vo.run.band_time_s = j->run_opts.band_time_s;
     double best = INFINITY;

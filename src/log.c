@@ -77,13 +77,9 @@ static const struct {
     {LEV_LOG_VOLTAGE, "voltage_V", LEV_UNIT_V},
     {LEV_LOG_VOLTAGE, "batt_voltage_V", LEV_UNIT_V},
     {LEV_LOG_VOLTAGE, "battery_voltage_V", LEV_UNIT_V},
-    {LEV_LOG_AMBIENT, "ambient_temp_C", LEV_UNIT_C},
-    {LEV_LOG_AMBIENT, "ambient_C", LEV_UNIT_C},
-    {LEV_LOG_AMBIENT, "amb_temp_C", LEV_UNIT_C},
-    {LEV_LOG_AMBIENT, "outside_temp_C", LEV_UNIT_C},
-    {LEV_LOG_AUX, "aux_power_W", LEV_UNIT_W},
-    {LEV_LOG_AUX, "aux_W", LEV_UNIT_W},
-    {LEV_LOG_AUX, "aux_power_kW", LEV_UNIT_KW},
+    /* no standard names for ambient and aux_power: they change a
+     * simulation (or refuse a log for a sentinel value) and are used only
+     * when mapped (--column ambient=COL:C, a mapping file) */
 };
 #define N_STANDARD (sizeof STANDARD / sizeof STANDARD[0])
 

@@ -171,6 +171,20 @@ double lev_climate_power_W(const lev_vehicle *v, double t_amb)
     return 0.0;
 }
 
+/* The cabin the pack exchanges heat with: held at the comfort band's edge
+ * by the heating or the air conditioning where the vehicle has them, else
+ * at the ambient. */
+double lev_cabin_temp_C(const lev_vehicle *v, double t_amb)
+{
+    double lo = v->comfort_C - 0.5 * v->climate_deadband_K;
+    double hi = v->comfort_C + 0.5 * v->climate_deadband_K;
+    if (t_amb < lo && v->heating_WpK > 0.0 && v->heating_max_W > 0.0)
+        return lo;
+    if (t_amb > hi && v->cooling_WpK > 0.0 && v->cooling_max_W > 0.0)
+        return hi;
+    return t_amb;
+}
+
 /* A 1-D temperature table at t: n = 0 gives `none`, one node a constant;
  * *outside is set when t lies beyond the axis (the end value is used). */
 static double temp_table(const lev_table1 *tab, double t, double none,
@@ -591,6 +605,15 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
     }
     cx.p_max = cx.ocv * cx.ocv / (4.0 * cx.res);
     cx.inv_p_max = 1.0 / cx.p_max;
+    int aux_capped = 0;
+    if (cx.p_aux_dc_W >= cx.p_max * (1.0 - 1e-9) && (p->thermal || !isnan(aux_W))) {
+        /* a climate load or a logged aux beyond what the pack can give (a
+         * cold, resistive pack): the auxiliaries get what it can give, the
+         * motor nothing, and the step says so (the audit stays closed) */
+        cx.p_aux_dc_W = cx.p_max * (1.0 - 1e-9);
+        cx.p_aux_W = cx.p_aux_dc_W * p->inverter_eff;
+        aux_capped = 1;
+    }
 
     double ex_t;
     int lim = chain(m, s, v_target_mps, &cx, out, &ex_t);
@@ -704,7 +727,9 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
     double i_soc = out->current_A;
     out->current_soc_A = i_soc;
     if (p->thermal) {
-        if (i_soc > 0.0 && p->peukert_exponent > 1.0)
+        /* Peukert: a current above the rated one takes more capacity; one
+         * below it is held at the rated capacity (no gain) */
+        if (i_soc > p->peukert_ref_A && p->peukert_exponent > 1.0)
             i_soc *= pow(i_soc / p->peukert_ref_A, p->peukert_exponent - 1.0);
         out->current_soc_A = i_soc * (cx.inv_cap_As / m->inv_capacity_As);
     }
@@ -712,23 +737,31 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
     out->soc = s->soc;
     out->ambient_C = ambient_C;
     out->p_climate_W = climate;
+    if (aux_capped) {
+        flags |= LEV_F_AUX_LIMIT;
+        if (climate > out->p_aux_W)
+            out->p_climate_W = climate = out->p_aux_W;
+    }
     if (p->thermal) {
         /* lumped pack: m c dT/dt = Q - UA (T - T_amb) - UA_c (T - T_cabin),
-         * Q = I^2 R of the step, solved exactly over the step */
+         * Q = I^2 R of the step, solved exactly over the step in a form
+         * without cancellation: T1 = T0 + (Q - UA (T0 - T_amb) - UA_c (T0 -
+         * T_cabin)) span / mc * phi(x), x = (UA + UA_c) span / mc, phi(x) =
+         * (1 - e^-x) / x (1 at x = 0) */
         double mc = p->battery_mass_kg * p->battery_cp_JpkgK;
         double ua = p->battery_ua_WpK + p->battery_ua_cabin_WpK;
-        double q = out->loss_battery_W, t0 = s->battery_temp_C, t1;
-        if (ua > 0.0) {
-            double t_inf = (p->battery_ua_WpK * ambient_C +
-                            p->battery_ua_cabin_WpK * p->comfort_C + q) / ua;
-            t1 = t_inf + (t0 - t_inf) * exp(-ua * span / mc);
-        } else {
-            t1 = t0 + q * span / mc;
-        }
+        double q = out->loss_battery_W, t0 = s->battery_temp_C;
+        double t_cab = lev_cabin_temp_C(p, ambient_C);
+        double drive = q - p->battery_ua_WpK * (t0 - ambient_C) -
+                       p->battery_ua_cabin_WpK * (t0 - t_cab);
+        double x = ua * span / mc;
+        double phi = x > 1e-12 ? -expm1(-x) / x : 1.0;
+        double t1 = t0 + drive * (span / mc) * phi;
         /* the heat it gave to its surroundings over the step, mean W */
         out->heat_to_env_W = span > 0.0 ? q - mc * (t1 - t0) / span : 0.0;
         s->battery_temp_C = t1;
-        if (t_out)
+        /* beyond the tables, or beyond what a pack survives: reported */
+        if (t_out || !(t1 >= LEV_TEMP_MIN_C && t1 <= LEV_TEMP_MAX_C))
             flags |= LEV_F_TEMP_OUTSIDE;
     } else {
         out->heat_to_env_W = 0.0;

@@ -146,6 +146,10 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
     const double dt = c->dt_s, cyc_s = (double)(c->n - 1) * dt;
     lev_state st;
     lev_state_init(m, &st, o->soc0);
+    /* the vehicle soaked at the first sample's ambient */
+    double amb0 = c->ambient_C ? c->ambient_C[0] : v->ambient_C;
+    if (amb0 >= LEV_TEMP_MIN_C && amb0 <= LEV_TEMP_MAX_C)
+        st.battery_temp_C = amb0;
     lev_step step;
     int stop = LEV_STOP_NONE, status = LEV_OK;
     double run_s = 0.0, dist = 0.0, e_batt = 0.0, amp_s = 0.0;
@@ -163,9 +167,20 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
                                           c->aux_W ? c->aux_W[i] : NAN,
                                           dt, &step);
             if (rc == LEV_E_INVALID) {
-                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
-                                  "sample %zu: speed %g m/s or grade %g rad "
-                                  "is not usable", i + 1, c->speed_mps[i], grade);
+                double aux_i = c->aux_W ? c->aux_W[i] : 0.0;
+                if (!(aux_i >= 0.0 && aux_i < 1e7))
+                    status = lev_fail(err, LEV_E_INVALID, c->name, 0, "aux_W",
+                                      "sample %zu: auxiliary power %g W is not "
+                                      "a load (>= 0, below 10 MW)", i + 1, aux_i);
+                else if (!(amb >= LEV_TEMP_MIN_C && amb <= LEV_TEMP_MAX_C))
+                    status = lev_fail(err, LEV_E_INVALID, c->name, 0, "ambient_C",
+                                      "sample %zu: ambient %g °C is not one a "
+                                      "road vehicle meets (-60 to 80 °C)", i + 1,
+                                      amb);
+                else
+                    status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
+                                      "sample %zu: speed %g m/s or grade %g rad "
+                                      "is not usable", i + 1, c->speed_mps[i], grade);
                 stop = LEV_STOP_NONE;
                 goto out;
             }

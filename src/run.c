@@ -80,6 +80,7 @@ static inline void add_flags(lev_summary *s, unsigned f)
     s->n_map_outside += (f & LEV_F_MAP_OUTSIDE) != 0;
     s->n_stall += (f & LEV_F_STALL) != 0;
     s->n_temp_outside += (f & LEV_F_TEMP_OUTSIDE) != 0;
+    s->n_aux_limit += (f & LEV_F_AUX_LIMIT) != 0;
 }
 
 int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,

@@ -707,8 +707,17 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
         bad(&c, "thermal.peukert_exponent", "must be from 1 (none) to 2, is %g",
             v->peukert_exponent);
     positive(&c, "thermal.peukert_ref_A", v->peukert_ref_A);
-    positive(&c, "thermal.battery_mass_kg", v->battery_mass_kg);
-    positive(&c, "thermal.battery_cp_J_per_kgK", v->battery_cp_JpkgK);
+    /* a pack has mass and heat capacity: a tiny m c would make its
+     * temperature run away in one step */
+    if (!(isfinite(v->battery_mass_kg) && v->battery_mass_kg >= 0.1 &&
+          v->battery_mass_kg <= 1e5))
+        bad(&c, "thermal.battery_mass_kg", "must be from 0.1 to 100000 kg, is %g",
+            v->battery_mass_kg);
+    if (!(isfinite(v->battery_cp_JpkgK) && v->battery_cp_JpkgK >= 100.0 &&
+          v->battery_cp_JpkgK <= 1e4))
+        bad(&c, "thermal.battery_cp_J_per_kgK",
+            "must be from 100 to 10000 J/(kg K) (packs: 700-1100), is %g",
+            v->battery_cp_JpkgK);
     nonneg(&c, "thermal.battery_ua_W_per_K", v->battery_ua_WpK);
     nonneg(&c, "thermal.battery_ua_cabin_W_per_K", v->battery_ua_cabin_WpK);
     temperature(&c, "thermal.comfort_C", v->comfort_C);

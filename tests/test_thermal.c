@@ -223,6 +223,18 @@ static void test_climate(void)
     CHECK(s.e_aux_J > s.e_climate_J);
     CHECK_NEAR(steps[10].p_aux_W, 400.0 + 2850.0, 1e-9);
     CHECK(fabs(s.audit_residual_pct) < 1e-9);
+    CHECK(s.n_aux_limit == 0);
+    /* a load the pack cannot give: held at OCV^2/4R, flagged, audit closed */
+    lev_vehicle_default(&veh);
+    veh.thermal = 1;
+    veh.ambient_C = -20.0;
+    veh.heating_WpK = veh.heating_max_W = 1e6;
+    CHECK(run_cycle("ECE15", &veh, steps, &s, NAN) == LEV_OK);
+    CHECK(s.n_aux_limit > 100);
+    CHECK(steps[5].flags & LEV_F_AUX_LIMIT);
+    CHECK(steps[5].p_battery_W <= steps[5].p_battery_max_W);
+    CHECK(fabs(s.audit_residual_pct) < 1e-9);
+    CHECK(s.distance_m < 1.0); /* the motor gets (almost) nothing */
 }
 
 /* the range test: shorter in the cold, a little longer when warm, for the

@@ -400,7 +400,7 @@ static void test_errors(void)
     expect_fail("[thermal]\nheating_max_W = -1\n", LEV_E_INVALID,
                 "t.toml:2: thermal.heating_max_W:", ">= 0", NULL);
     expect_fail("[thermal]\nbattery_mass_kg = 0\n", LEV_E_INVALID,
-                "t.toml:2: thermal.battery_mass_kg:", "> 0", NULL);
+                "t.toml:2: thermal.battery_mass_kg:", "[0.1, 100000]", NULL);
     /* Peukert both ways, in either order */
     expect_fail("[thermal]\npeukert_ref_A = 14\npeukert_rated_hours = 10\n",
                 LEV_E_INVALID, "t.toml:3: thermal.peukert_rated_hours:",

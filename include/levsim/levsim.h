@@ -188,16 +188,18 @@ typedef struct lev_vehicle {
     lev_table2 battery_r_T;         /* R(SOC, T) [ohm]                       */
     lev_table1 capacity_factor_T;   /* C_usable / capacity_Ah vs T           */
     double peukert_exponent;        /* k >= 1 (1: none): a discharge current
-                                       I counts as I (I / I_ref)^(k - 1)    */
+                                       I above I_ref counts as
+                                       I (I / I_ref)^(k - 1)                */
     double peukert_ref_A;           /* I_ref, the current of the rated
                                        capacity (capacity_Ah / rated hours) */
     /* lumped battery thermal model: m c dT/dt = I^2 R - UA (T - T_amb)
-     * - UA_cabin (T - comfort_C), integrated exactly over each step */
+     * - UA_cabin (T - T_cabin), integrated exactly over each step; the
+     * cabin is at the comfort band's edge where heating or cooling holds
+     * it, else at the ambient (lev_cabin_temp_C) */
     double battery_mass_kg;         /* pack mass (heat capacity m c)         */
     double battery_cp_JpkgK;        /* specific heat of the pack             */
     double battery_ua_WpK;          /* conductance to ambient                */
-    double battery_ua_cabin_WpK;    /* conductance to the cabin, held at
-                                       comfort_C; 0: none                    */
+    double battery_ua_cabin_WpK;    /* conductance to the cabin; 0: none     */
     /* climate load, added to aux_power_W: heating_WpK per kelvin the
      * ambient lies below comfort_C - deadband_K / 2 (at most heating_max_W),
      * cooling_WpK per kelvin above comfort_C + deadband_K / 2 (at most
@@ -404,8 +406,12 @@ enum {
     LEV_F_MAP_OUTSIDE = 1 << 7,   /* a map was read outside its axes        */
     LEV_F_STALL = 1 << 8,         /* cannot hold even zero speed uphill     */
     LEV_F_DEPLETED = 1 << 9,      /* SOC reached soc_min                    */
-    LEV_F_TEMP_OUTSIDE = 1 << 10  /* the pack's temperature lies beyond a
-                                     temperature table (its end value used) */
+    LEV_F_TEMP_OUTSIDE = 1 << 10, /* the pack's temperature lies beyond a
+                                     temperature table (its end value used),
+                                     or beyond -60 .. 80 °C                 */
+    LEV_F_AUX_LIMIT = 1 << 11     /* the auxiliaries (climate load, logged
+                                     aux) asked more than OCV^2/4R: held
+                                     there, the motor gets nothing          */
 };
 
 /* Every quantity of the chain for one step. Power signs: > 0 traction. */
@@ -493,6 +499,10 @@ void lev_battery_at(const lev_vehicle *v, double soc, double temp_C,
 /* The climate load (heating or cooling, W) at ambient t_amb [°C]. */
 double lev_climate_power_W(const lev_vehicle *v, double t_amb);
 
+/* The cabin temperature the pack exchanges heat with (battery_ua_cabin):
+ * the comfort band's edge where heating or cooling holds it, else t_amb. */
+double lev_cabin_temp_C(const lev_vehicle *v, double t_amb);
+
 /* ------------------------------------------------------------------ */
 /* Whole-cycle run                                                      */
 /* ------------------------------------------------------------------ */
@@ -550,7 +560,8 @@ typedef struct lev_summary {
     double distance_deficit_m;
     /* limits applied: number of steps with each flag */
     size_t n_torque_limit, n_friction, n_derated, n_batt_limit, n_speed_limit,
-        n_trace_miss, n_regen_blocked, n_map_outside, n_stall, n_temp_outside;
+        n_trace_miss, n_regen_blocked, n_map_outside, n_stall, n_temp_outside,
+        n_aux_limit;
     /* temperature (the thermal model; without it the ambient and a pack
      * that stays at its initial temperature) */
     double e_climate_J;           /* heating and cooling, inside e_aux_J   */
