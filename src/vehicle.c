@@ -583,9 +583,19 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
         bad(&c, "environment.grade_pct", "slope %g rad is beyond +-0.8 rad",
             v->grade_rad);
 
-    positive(&c, "driveline.final_drive_ratio", v->final_drive_ratio);
+    /* ratios from 0.05 to 100 (the CVT map's range): a ratio near 0 makes
+     * the motor torque per wheel force infinite and 0 x inf a NaN (found by
+     * fuzzing: ratio = 0x1p-1074, fuzz/crashes/vehicle_file/) */
+    if (!(isfinite(v->final_drive_ratio) && v->final_drive_ratio >= 0.05 &&
+          v->final_drive_ratio <= 100.0))
+        bad(&c, "driveline.final_drive_ratio", "must be from 0.05 to 100, is %g",
+            v->final_drive_ratio);
     fraction(&c, "driveline.final_drive_eff", v->final_drive_eff);
-    positive(&c, "gearbox.ratio_min", v->ratio_min);
+    if (!(isfinite(v->ratio_min) && v->ratio_min >= 0.05 && v->ratio_min <= 100.0))
+        bad(&c, v->gearbox == LEV_GEARBOX_FIXED ? "gearbox.ratio" : "gearbox.ratio_min",
+            "must be from 0.05 to 100, is %g", v->ratio_min);
+    if (v->gearbox == LEV_GEARBOX_CVT && !(v->ratio_max <= 100.0))
+        bad(&c, "gearbox.ratio_max", "must be from 0.05 to 100, is %g", v->ratio_max);
     if (v->gearbox != LEV_GEARBOX_CVT && v->gearbox != LEV_GEARBOX_FIXED)
         bad(&c, "gearbox.type", "unknown gearbox kind %g", v->gearbox);
     if (v->gearbox == LEV_GEARBOX_CVT) {
