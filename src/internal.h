@@ -8,11 +8,6 @@
 #define LEV_PRINTF(a, b) __attribute__((format(printf, a, b)))
 #else
 #define LEV_PRINTF(a, b)
-/* 1 when speed v at sample i lies outside the band [min - dv, max + dv]
- * of the cycle over [t_i - dt_tol, t_i + dt_tol]. */
-int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
-                     double dt_tol);
-
 #endif
 
 /* Fills err (when not NULL) with file, line, field and a formatted message
@@ -26,6 +21,11 @@ int lev_fail(lev_error *err, int status, const char *file, int line,
 
 /* Reads a whole file into a NUL-terminated malloc'd buffer. */
 int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
+
+/* The LEV_E_INVALID of lev_step_advance_env on sample i of cycle c, said:
+ * the logged aux, the ambient, else the speed or grade. */
+int lev_fail_sample(lev_error *err, const lev_cycle *c, size_t i, double grade,
+                    double ambient_C);
 
 /* 1 when speed v at sample i lies outside the band [min - dv, max + dv]
  * of the cycle over [t_i - dt_tol, t_i + dt_tol]. */

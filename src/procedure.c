@@ -167,20 +167,7 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
                                           c->aux_W ? c->aux_W[i] : NAN,
                                           dt, &step);
             if (rc == LEV_E_INVALID) {
-                double aux_i = c->aux_W ? c->aux_W[i] : 0.0;
-                if (!(aux_i >= 0.0 && aux_i < 1e7))
-                    status = lev_fail(err, LEV_E_INVALID, c->name, 0, "aux_W",
-                                      "sample %zu: auxiliary power %g W is not "
-                                      "a load (>= 0, below 10 MW)", i + 1, aux_i);
-                else if (!(amb >= LEV_TEMP_MIN_C && amb <= LEV_TEMP_MAX_C))
-                    status = lev_fail(err, LEV_E_INVALID, c->name, 0, "ambient_C",
-                                      "sample %zu: ambient %g °C is not one a "
-                                      "road vehicle meets (-60 to 80 °C)", i + 1,
-                                      amb);
-                else
-                    status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
-                                      "sample %zu: speed %g m/s or grade %g rad "
-                                      "is not usable", i + 1, c->speed_mps[i], grade);
+                status = lev_fail_sample(err, c, i, grade, amb);
                 stop = LEV_STOP_NONE;
                 goto out;
             }

@@ -49,6 +49,23 @@ static void band_limits(const lev_cycle *c, size_t i, double tol, double *lo,
     *hi = mx;
 }
 
+int lev_fail_sample(lev_error *err, const lev_cycle *c, size_t i, double grade,
+                    double ambient_C)
+{
+    double aux = c->aux_W ? c->aux_W[i] : 0.0;
+    if (!(aux >= 0.0 && aux < 1e7))
+        return lev_fail(err, LEV_E_INVALID, c->name, 0, "aux_W",
+                        "sample %zu: auxiliary power %g W is not a load (>= 0, "
+                        "below 10 MW)", i + 1, aux);
+    if (!(ambient_C >= LEV_TEMP_MIN_C && ambient_C <= LEV_TEMP_MAX_C))
+        return lev_fail(err, LEV_E_INVALID, c->name, 0, "ambient_C",
+                        "sample %zu: ambient %g °C is not one a road vehicle "
+                        "meets (-60 to 80 °C)", i + 1, ambient_C);
+    return lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
+                    "sample %zu: speed %g m/s or grade %g rad is not a finite, "
+                    "non-negative value", i + 1, c->speed_mps[i], grade);
+}
+
 int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
                      double dt_tol)
 {
@@ -147,20 +164,7 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb,
                                           c->aux_W ? c->aux_W[i] : NAN, dt, s);
         if (rc == LEV_E_INVALID) {
-            double aux_i = c->aux_W ? c->aux_W[i] : 0.0;
-            if (!(aux_i >= 0.0 && aux_i < 1e7))
-                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "aux_W",
-                                  "sample %zu: auxiliary power %g W is not a "
-                                  "load (>= 0, below 10 MW)", i + 1, aux_i);
-            else if (!(amb >= LEV_TEMP_MIN_C && amb <= LEV_TEMP_MAX_C))
-                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "ambient_C",
-                                  "sample %zu: ambient %g °C is not one a road "
-                                  "vehicle meets (-60 to 80 °C)", i + 1, amb);
-            else
-                status = lev_fail(err, LEV_E_INVALID, c->name, 0, "speed",
-                                  "sample %zu: speed %g m/s or grade %g rad is "
-                                  "not a finite, non-negative value",
-                                  i + 1, c->speed_mps[i], grade);
+            status = lev_fail_sample(err, c, i, grade, amb);
             break;
         }
         tb_min = s->battery_temp_C < tb_min ? s->battery_temp_C : tb_min;
