@@ -42,13 +42,17 @@ target_compile_options(levsim_objects PRIVATE ${LEVSIM_WARNINGS})
 set(_lev_includes $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The batch runner (src/batch.c) uses POSIX threads, part of libc on
+# glibc 2.34 and later.
+set(THREADS_PREFER_PTHREAD_FLAG ON)
+find_package(Threads REQUIRED)
 add_library(levsim STATIC $<TARGET_OBJECTS:levsim_objects>)
 target_include_directories(levsim PUBLIC ${_lev_includes})
-target_link_libraries(levsim PUBLIC m)
+target_link_libraries(levsim PUBLIC m Threads::Threads)
 set_target_properties(levsim PROPERTIES EXPORT_NAME levsim_static)
 add_library(levsim_shared SHARED $<TARGET_OBJECTS:levsim_objects>)
 target_include_directories(levsim_shared PUBLIC ${_lev_includes})
-target_link_libraries(levsim_shared PRIVATE m)
+target_link_libraries(levsim_shared PRIVATE m Threads::Threads)
 set_target_properties(levsim_shared PROPERTIES OUTPUT_NAME levsim EXPORT_NAME levsim
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
@@ -130,7 +134,7 @@ if(LEVSIM_FUZZ)
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(levsim_fuzz PRIVATE ${LEVSIM_WARNINGS}
                          ${LEVSIM_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
-  target_link_libraries(levsim_fuzz PUBLIC m)
+  target_link_libraries(levsim_fuzz PUBLIC m Threads::Threads)
   foreach(t ${LEVSIM_FUZZ_TARGETS})
     add_executable(fuzz_${t} fuzz/fuzz_${t}.c)
     target_compile_options(fuzz_${t} PRIVATE ${LEVSIM_WARNINGS}
@@ -160,18 +164,13 @@ if(LEVSIM_PLOTS)
   target_compile_definitions(levsim-cli PRIVATE LEVSIM_HAVE_PLPLOT=1)
 endif()
 
-# ---- Validation and calibration (issue 4): levsim validate, sweep and fit
-# run trips in parallel threads (the library stays single-threaded); the
-# sweep benchmark links the same engine (cli/validate_common.c, without the
-# command-line part).
-find_package(Threads REQUIRED)
-target_link_libraries(levsim-cli PRIVATE Threads::Threads)
-add_executable(levsim-bench-sweep bench/bench_sweep.c cli/validate_common.c cli/output.c)
+# ---- The sweep benchmark: the library's batch engine (levsim/batch.h),
+# as levsim sweep runs it.
+add_executable(levsim-bench-sweep bench/bench_sweep.c)
 target_compile_options(levsim-bench-sweep PRIVATE ${LEVSIM_WARNINGS})
-target_include_directories(levsim-bench-sweep PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_compile_definitions(levsim-bench-sweep PRIVATE VC_ENGINE_ONLY=1
+target_compile_definitions(levsim-bench-sweep PRIVATE
   LEVSIM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(levsim-bench-sweep PRIVATE levsim Threads::Threads)
+target_link_libraries(levsim-bench-sweep PRIVATE levsim)
 
 # ---- Install (issue 13): headers, both libraries, the command and its man
 # page, levsim.pc and a CMake package (find_package(levsim) gives

@@ -3,13 +3,13 @@
  * Runs the thesis's grid (K_r 0.002 .. 0.008 x aux 130 .. 300 W, 16
  * combinations) and a 10 x 10 grid for the twizy preset on the Twizy trips
  * shipped in data/logs, through the same engine as levsim sweep
- * (cli/validate_common.c: one lev_model per thread, trips shared
- * read-only), and reports simulated time steps per second.  Each figure is
+ * (levsim/batch.h: one workspace per thread, trips shared read-only), and reports simulated time steps per second.  Each figure is
  * the best of 3 batches of whole sweeps lasting at least the given
  * seconds.
  * Usage: levsim-bench-sweep [seconds-per-figure [max-threads]] */
 #define _POSIX_C_SOURCE 200809L
-#include "validate_common.h"
+#include "levsim/batch.h"
+#include "levsim/version.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,11 +30,11 @@ static void spin_job(void *ctx, size_t j, int worker)
 static double machine_speedup(int n)
 {
     double out[64];
-    double t0 = vc_now_s();
-    vc_parallel(1, 1, NULL, spin_job, out);
-    double t1 = vc_now_s();
-    vc_parallel((size_t)n, n, NULL, spin_job, out);
-    double t2 = vc_now_s();
+    double t0 = lev_clock_s();
+    lev_parallel(1, 1, spin_job, out, NULL, NULL);
+    double t1 = lev_clock_s();
+    lev_parallel((size_t)n, n, spin_job, out, NULL, NULL);
+    double t2 = lev_clock_s();
     return (double)n * (t1 - t0) / (t2 - t1);
 }
 
@@ -48,16 +48,16 @@ static const char *const TRIPS[] = {
 #define NTRIPS (sizeof TRIPS / sizeof *TRIPS)
 
 /* Best rate (steps/s) of whole sweeps over 3 batches of >= min_s each. */
-static int rate(vc_sweep *s, int th, double min_s, double *best_rate,
+static int rate(lev_sweep *s, int th, double min_s, double *best_rate,
                 size_t *steps_per_sweep)
 {
     size_t runs = lev_grid_size(s->params) * s->ntrips;
     *best_rate = 0.0;
     for (int rep = 0; rep < 3; rep++) {
         size_t steps = 0;
-        double t0 = vc_now_s(), t;
+        double t0 = lev_clock_s(), t;
         do {
-            if (vc_sweep_run(s, th, NULL)) {
+            if (lev_sweep_run(s, th, NULL, NULL, NULL)) {
                 fprintf(stderr, "levsim-bench-sweep: out of memory\n");
                 return 1;
             }
@@ -65,13 +65,13 @@ static int rate(vc_sweep *s, int th, double min_s, double *best_rate,
                 if (s->status[k]) {
                     fprintf(stderr, "levsim-bench-sweep: a run failed: %s\n",
                             s->trip_err[k % s->ntrips].message);
-                    vc_sweep_free(s);
+                    lev_sweep_free(s);
                     return 1;
                 }
             steps += s->steps_run;
             *steps_per_sweep = s->steps_run;
-            vc_sweep_free(s);
-            t = vc_now_s() - t0;
+            lev_sweep_free(s);
+            t = lev_clock_s() - t0;
         } while (t < min_s);
         if ((double)steps / t > *best_rate)
             *best_rate = (double)steps / t;
@@ -115,11 +115,8 @@ int main(int argc, char **argv)
     lev_trip trips[NTRIPS];
     int status[NTRIPS];
     lev_error errs[NTRIPS];
-    char *paths[NTRIPS];
-    for (size_t i = 0; i < NTRIPS; i++)
-        paths[i] = (char *)TRIPS[i];
-    if (vc_load_trips(paths, NTRIPS, &map, &to, 1, trips, status, errs) !=
-        NTRIPS) {
+    if (lev_trips_load(TRIPS, NTRIPS, NULL, &map, &to, 1, trips, status, errs,
+                       NULL, NULL) != NTRIPS) {
         for (size_t i = 0; i < NTRIPS; i++)
             if (status[i])
                 fprintf(stderr, "levsim-bench-sweep: %s\n", errs[i].message);
@@ -132,7 +129,7 @@ int main(int argc, char **argv)
            "steps", "threads", "sweeps/s", "M steps/s", "ns/step", "speed-up",
            "machine");
     for (int g = 0; g < 2; g++) {
-        vc_sweep s;
+        lev_sweep s;
         memset(&s, 0, sizeof s);
         s.base = &veh;
         s.params = &grids[g];

@@ -72,6 +72,14 @@ static void stats_line(FILE *f, const char *what, size_t count, const double *x,
     fputc('\n', f);
 }
 
+/* The evaluations so far, on a terminal. */
+static void show_eval(void *ctx, size_t evals, double best)
+{
+    (void)ctx;
+    fprintf(stderr, "\rfit: %zu evaluations, best %.6g   ", evals, best);
+    fflush(stderr);
+}
+
 int cmd_fit(int argc, char **argv)
 {
     static vc_cli c;
@@ -203,10 +211,12 @@ int cmd_fit(int argc, char **argv)
     free(drawn);
 
     int nthreads = vc_threads(c.threads);
+    lev_batch_fit fit;
+    memset(&fit, 0, sizeof fit);
     lev_trip *trips = calloc(n, sizeof *trips);
     int *load_st = calloc(n, sizeof *load_st);
     unsigned char *use = calloc(n, 1), *train = calloc(n, 1);
-    vc_result *res0 = calloc(n, sizeof *res0), *res1 = calloc(n, sizeof *res1);
+    lev_trip_result *res0 = calloc(n, sizeof *res0), *res1 = calloc(n, sizeof *res1);
     double *vals = calloc(n, sizeof *vals), *work = calloc(n, sizeof *work);
     lev_model *model = malloc(sizeof *model);
     if (!trips || !load_st || !use || !train || !res0 || !res1 || !vals ||
@@ -242,7 +252,7 @@ int cmd_fit(int argc, char **argv)
     /* every trip at the start: those that cannot give the metric are out */
     for (size_t i = 0; i < n; i++)
         use[i] = load_st[i] == LEV_OK;
-    vc_run_trips(model, trips, n, use, &co, nthreads, NULL, res0, NULL);
+    lev_trips_run(model, trips, n, use, &co, nthreads, res0, NULL, NULL, NULL);
     size_t ntrain = 0, ntest = 0;
     for (size_t i = 0; i < n; i++) {
         if (!use[i])
@@ -268,8 +278,6 @@ int cmd_fit(int argc, char **argv)
         goto done;
     }
 
-    vc_fit fit;
-    memset(&fit, 0, sizeof fit);
     fit.base = &veh;
     fit.params = &ps;
     fit.trips = trips;
@@ -277,19 +285,24 @@ int cmd_fit(int argc, char **argv)
     fit.use = train;
     fit.opt = co;
     fit.nthreads = nthreads;
-    fit.progress = isatty(STDERR_FILENO);
-    fit.model = model;
-    fit.res = res1;
-    fit.vals = vals;
+    int progress = isatty(STDERR_FILENO), st0;
+    if (progress)
+        fit.on_eval = show_eval;
+    if ((st0 = lev_batch_fit_init(&fit, &err))) {
+        vc_print_error("fit", &err, st0);
+        rc = EXIT_INPUT;
+        goto done;
+    }
     lev_nm_options nmo;
     lev_nm_options_default(&nmo);
     nmo.max_evals = (int)max_evals;
     nmo.starts = (int)starts;
     lev_fit_result fr;
-    double t0 = vc_now_s();
-    int st = lev_fit_nelder_mead(&ps, vc_fit_objective, &fit, &nmo, &fr, &err);
-    double secs = vc_now_s() - t0;
-    if (fit.progress)
+    double t0 = lev_clock_s();
+    int st = lev_fit_nelder_mead(&ps, lev_batch_fit_objective, &fit, &nmo, &fr,
+                                 &err);
+    double secs = lev_clock_s() - t0;
+    if (progress)
         fprintf(stderr, "\r%70s\r", "");
     if (st) {
         vc_print_error("fit", &err, st);
@@ -304,12 +317,12 @@ int cmd_fit(int argc, char **argv)
         double f0, flo, fhi, x[LEV_PARAMS_MAX];
         lev_error pe;
         memcpy(x, fr.x, sizeof(double) * (size_t)ps.n);
-        if (vc_fit_objective(&fit, x, &f0, &pe) == LEV_OK && isfinite(f0))
+        if (lev_batch_fit_objective(&fit, x, &f0, &pe) == LEV_OK && isfinite(f0))
             for (int j = 0; j < ps.n; j++) {
                 x[j] = ps.p[j].lo;
-                int a = vc_fit_objective(&fit, x, &flo, &pe);
+                int a = lev_batch_fit_objective(&fit, x, &flo, &pe);
                 x[j] = ps.p[j].hi;
-                int b = vc_fit_objective(&fit, x, &fhi, &pe);
+                int b = lev_batch_fit_objective(&fit, x, &fhi, &pe);
                 x[j] = fr.x[j];
                 double tol = 1e-12 * (1.0 + fabs(f0));
                 flat[j] = a == LEV_OK && b == LEV_OK && fabs(flo - f0) <= tol &&
@@ -323,7 +336,7 @@ int cmd_fit(int argc, char **argv)
         rc = EXIT_INPUT;
         goto done;
     }
-    vc_run_trips(model, trips, n, use, &co, nthreads, NULL, res1, NULL);
+    lev_trips_run(model, trips, n, use, &co, nthreads, res1, NULL, NULL, NULL);
 
     const char *unit = lev_metric_unit(co.metric);
     const char *aname = lev_aggregate_name(co.aggregate);
@@ -388,7 +401,7 @@ int cmd_fit(int argc, char **argv)
     printf("\n%-30s %9s %9s %9s %9s\n", "", aname, "mean", "median", "worst");
     for (int pass = 0; pass < 2; pass++) {
         for (int when = 0; when < 2; when++) {
-            const vc_result *r = when ? res1 : res0;
+            const lev_trip_result *r = when ? res1 : res0;
             for (size_t i = 0; i < n; i++)
                 vals[i] = use[i] && role[i] == pass ? r[i].value : NAN;
             char what[32];
@@ -463,6 +476,7 @@ int cmd_fit(int argc, char **argv)
     }
 
 done:
+    lev_batch_fit_free(&fit);
     for (size_t i = 0; trips && i < n; i++)
         lev_trip_free(&trips[i]);
     free(trips);

@@ -44,7 +44,7 @@ static const char SWEEP_HELP[] =
     "value out of range); 2 a log that cannot be used (reported; the others\n"
     "still run) or no usable trip; 4 output error.\n";
 
-static int write_csv(const char *path, const vc_sweep *s,
+static int write_csv(const char *path, const lev_sweep *s,
                      const lev_trip *trips)
 {
     cli_out o;
@@ -167,7 +167,7 @@ int cmd_sweep(int argc, char **argv)
     double *vals = calloc(n, sizeof *vals), *work = calloc(n, sizeof *work);
     size_t gsize = lev_grid_size(&ps);
     double *obj = calloc(gsize, sizeof *obj);
-    vc_sweep s;
+    lev_sweep s;
     memset(&s, 0, sizeof s);
     if (!trips || !load_st || !use || !vals || !work || !obj) {
         fputs("levsim sweep: out of memory\n", stderr);
@@ -226,7 +226,7 @@ int cmd_sweep(int argc, char **argv)
     s.ntrips = n;
     s.use = use;
     s.opt = co;
-    if (vc_sweep_run(&s, nthreads, "sweep")) {
+    if (lev_sweep_run(&s, nthreads, vc_progress, "sweep", NULL)) {
         fputs("levsim sweep: out of memory\n", stderr);
         rc = EXIT_INPUT;
         goto done;
@@ -404,7 +404,7 @@ int cmd_sweep(int argc, char **argv)
     }
 
 done:
-    vc_sweep_free(&s);
+    lev_sweep_free(&s);
     for (size_t i = 0; trips && i < n; i++)
         lev_trip_free(&trips[i]);
     free(trips);

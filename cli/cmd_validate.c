@@ -49,7 +49,7 @@ static void csv_num(FILE *f, double x)
 }
 
 static int write_table(const char *path, const lev_trip *trips,
-                       char **paths, const int *load_st, const vc_result *res,
+                       char **paths, const int *load_st, const lev_trip_result *res,
                        size_t n, int thermal)
 {
     cli_out o;
@@ -134,7 +134,7 @@ static int write_table(const char *path, const lev_trip *trips,
 }
 
 static int write_series(const char *path, const lev_trip *trips,
-                        const int *load_st, const vc_result *res,
+                        const int *load_st, const lev_trip_result *res,
                         lev_step **steps, size_t n)
 {
     cli_out o;
@@ -241,7 +241,7 @@ int cmd_validate(int argc, char **argv)
     size_t n = (size_t)c.logs.n;
     lev_trip *trips = calloc(n, sizeof *trips);
     int *load_st = calloc(n, sizeof *load_st);
-    vc_result *res = calloc(n, sizeof *res);
+    lev_trip_result *res = calloc(n, sizeof *res);
     lev_step **steps = series ? calloc(n, sizeof *steps) : NULL;
     double *col = calloc(n, sizeof *col), *work = calloc(n, sizeof *work);
     lev_model *model = malloc(sizeof *model);
@@ -263,11 +263,13 @@ int cmd_validate(int argc, char **argv)
                                 nthreads, trips, load_st);
     for (size_t i = 0; i < n; i++)
         use[i] = load_st[i] == LEV_OK;
-    double t0 = vc_now_s();
-    size_t nsteps = loaded ? vc_run_trips(model, trips, n, use, &co, nthreads,
-                                          n > 4 ? "validate" : NULL, res, steps)
+    double t0 = lev_clock_s();
+    size_t nsteps = loaded ? lev_trips_run(model, trips, n, use, &co, nthreads,
+                                           res, steps,
+                                           n > 4 ? vc_progress : NULL,
+                                           "validate")
                            : 0;
-    double secs = vc_now_s() - t0;
+    double secs = lev_clock_s() - t0;
 
     size_t failed = n - loaded, with_soc = 0, with_power = 0;
     for (size_t i = 0; i < n; i++) {
