@@ -88,11 +88,8 @@ static int apply_one(lev_vehicle *v, const lev_param *p, double x,
     if (!isfinite(x))
         return lev_fail(err, LEV_E_INVALID, "", 0, p->key,
                         "value %g is not a finite number", x);
-    if (p->op == LEV_PARAM_SET) {
-        char text[LEV_PARAM_KEY_MAX + 40];
-        snprintf(text, sizeof text, "%s=%.17g", p->key, x);
-        return lev_vehicle_set(v, text, err);
-    }
+    if (p->op == LEV_PARAM_SET)
+        return lev_vehicle_set_number(v, p->key, x, err);
     if (p->op == LEV_PARAM_LOSS_SCALE && !(x >= 0.0))
         return lev_fail(err, LEV_E_INVALID, "", 0, p->key,
                         "a loss scale must be >= 0, got %g", x);
@@ -340,48 +337,15 @@ int lev_param_add_grid(lev_param_set *s, const char *spec,
     return LEV_OK;
 }
 
-/* The base vehicle's value of "section.key" as lev_vehicle_format writes
- * it; 0 when the key is not written as a plain number. */
+/* The base vehicle's value of the number "section.key"; 0 when the key
+ * is not a number the vehicle holds. */
 static int base_value(const lev_vehicle *v, const char *key, double *x)
 {
-    const char *dot = strchr(key, '.');
-    if (!dot || strchr(dot + 1, '.'))
+    double val;
+    if (lev_vehicle_get(v, key, &val, NULL) != LEV_OK || !isfinite(val))
         return 0;
-    size_t need = lev_vehicle_format(v, NULL, 0) + 1;
-    char *text = malloc(need);
-    if (!text)
-        return 0;
-    lev_vehicle_format(v, text, need);
-    size_t slen = (size_t)(dot - key), klen = strlen(dot + 1);
-    int in_section = 0, found = 0;
-    for (char *line = text; line && *line;) {
-        char *nl = strchr(line, '\n');
-        if (nl)
-            *nl = '\0';
-        while (*line == ' ')
-            line++;
-        if (*line == '[') {
-            in_section = strncmp(line + 1, key, slen) == 0 && line[1 + slen] == ']';
-        } else if (in_section && strncmp(line, dot + 1, klen) == 0 &&
-                   (line[klen] == ' ' || line[klen] == '=')) {
-            char *eq = strchr(line, '=');
-            if (eq) {
-                char *end;
-                double val = strtod(eq + 1, &end);
-                while (*end == ' ')
-                    end++;
-                if (end != eq + 1 && (*end == '\0' || *end == '#') &&
-                    isfinite(val)) {
-                    *x = val;
-                    found = 1;
-                }
-            }
-            break;
-        }
-        line = nl ? nl + 1 : NULL;
-    }
-    free(text);
-    return found;
+    *x = val;
+    return 1;
 }
 
 int lev_param_add_bounds(lev_param_set *s, const char *spec,

@@ -34,6 +34,11 @@ int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
 
 #endif
 
+/* Every number of v within the range of its vehicle-file key (the key
+ * table of vehicle_file.c); used by lev_vehicle_check. */
+int lev_vehicle_check_keys(const lev_vehicle *v, const char *file,
+                           lev_error *err);
+
 /* Builders used by the defaults and by the vehicle file when a user gives
  * the ratings but not the curves. */
 

@@ -937,6 +937,9 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
         bad(&c, "environment.air_pressure_Pa",
             "must be from 30000 to 120000 Pa (sea level 101325), is %g",
             v->air_pressure_Pa);
+    /* and every number within its key's range in the file */
+    if (!c.status)
+        c.status = lev_vehicle_check_keys(v, file, err);
 
     if (c.status && err && file && *file && !err->file[0]) {
         /* table checks do not know the file; add it */

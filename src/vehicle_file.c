@@ -2500,6 +2500,252 @@ int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err)
 }
 
 /* ------------------------------------------------------------------ */
+/* Keys by name: numbers set and read without text, the key list        */
+/* ------------------------------------------------------------------ */
+
+/* "section.key" -> the key's index, or -1. */
+static int resolve_key(const char *name)
+{
+    const char *dot = strchr(name, '.');
+    if (!dot || dot == name)
+        return -1;
+    char sect[32];
+    size_t n = (size_t)(dot - name);
+    if (n >= sizeof sect)
+        return -1;
+    memcpy(sect, name, n);
+    sect[n] = '\0';
+    int s = find_section(sect);
+    return s < 0 ? -1 : find_key(s, dot + 1);
+}
+
+/* A number held in one field whose setting derives nothing else: setting
+ * it is the range check, the store and the checks of the whole vehicle.
+ * The motor ratings and loss coefficients rebuild the motor's curve and
+ * map, a CVT's ratio range its map: those go through lev_vehicle_set. */
+static int direct_key(int k)
+{
+    const key_spec *s = &KEYS[k];
+    if (s->type != T_NUM && s->type != T_INT)
+        return 0;
+    if (s->act != A_FIELD && s->act != A_ABC && s->act != A_INT)
+        return 0;
+    switch (k) {
+    case K_M_PEAK_P: case K_M_PEAK_T: case K_M_MAX_RPM: case K_M_MAX_RADPS:
+    case K_M_LOSS_CU: case K_M_LOSS_T: case K_M_LOSS_FE: case K_M_LOSS_W:
+    case K_M_LOSS_0: case K_GB_RMIN: case K_GB_RMAX:
+        return 0;
+    default:
+        return 1;
+    }
+}
+
+static int set_by_text(lev_vehicle *v, const char *key, double x,
+                       lev_error *err)
+{
+    char text[200];
+    snprintf(text, sizeof text, "%.160s=%.17g", key, x);
+    return lev_vehicle_set(v, text, err);
+}
+
+int lev_vehicle_set_number(lev_vehicle *v, const char *key, double x,
+                           lev_error *err)
+{
+    if (!v || !key)
+        return lev_fail(err, LEV_E_INVALID, "--set", 0, "",
+                        "lev_vehicle_set_number: no vehicle or no key");
+    if (!isfinite(x))
+        return lev_fail(err, LEV_E_INVALID, "--set", 0, key,
+                        "value %g is not a finite number", x);
+    int k = resolve_key(key);
+    if (k < 0 || !direct_key(k))
+        return set_by_text(v, key, x, err);
+    const key_spec *s = &KEYS[k];
+    if (!in_range(s, x) || (s->type == T_INT && x != floor(x)))
+        return set_by_text(v, key, x, err); /* its message */
+    char *field = (char *)v + s->off;
+    double old_d = 0.0;
+    int old_i = 0, old_abc = v->road_load_abc;
+    if (s->act == A_INT) {
+        int iv = (int)x;
+        memcpy(&old_i, field, sizeof old_i);
+        memcpy(field, &iv, sizeof iv);
+    } else {
+        double d = convert(s->conv, x);
+        memcpy(&old_d, field, sizeof old_d);
+        memcpy(field, &d, sizeof d);
+        if (s->act == A_ABC)
+            v->road_load_abc = 1;
+    }
+    /* the cross checks of the file for one key given (cross_checks) */
+    int ok = 1;
+    if (k == K_M_RATED_P && v->motor_rated_power_W > v->motor_peak_power_W)
+        ok = 0;
+    if ((k == K_SOC_MIN || k == K_SOC_MAX) && !(v->soc_min < v->soc_max))
+        ok = 0;
+    if (ok && lev_vehicle_check(v, "--set", NULL) == LEV_OK)
+        return LEV_OK;
+    if (s->act == A_INT)
+        memcpy(field, &old_i, sizeof old_i);
+    else
+        memcpy(field, &old_d, sizeof old_d);
+    v->road_load_abc = old_abc;
+    return set_by_text(v, key, x, err); /* its message */
+}
+
+static double unconvert(int conv, double x)
+{
+    switch (conv) {
+    case C_KMH: return x * KMH_PER_MPS;
+    case C_RPM: return x / RPM_TO_RADPS;
+    case C_PCT: return 100.0 * tan(x);
+    case C_DEG: return x / DEG_TO_RAD;
+    case C_PER_KMH: return x / KMH_PER_MPS;
+    case C_PER_KMH2: return x / (KMH_PER_MPS * KMH_PER_MPS);
+    default: return x;
+    }
+}
+
+int lev_vehicle_get(const lev_vehicle *v, const char *key, double *x,
+                    lev_error *err)
+{
+    if (!v || !key || !x)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_vehicle_get: no vehicle, key or value");
+    *x = NAN;
+    int k = resolve_key(key);
+    if (k < 0) {
+        /* the message of --set: the unknown section or key, the nearest */
+        lev_vehicle *tmp = malloc(sizeof *tmp);
+        if (!tmp)
+            return lev_fail(err, LEV_E_NOMEM, "", 0, key, "out of memory");
+        *tmp = *v;
+        char text[160];
+        snprintf(text, sizeof text, "%.140s=0", key);
+        int st = strchr(key, '=') ? LEV_OK : lev_vehicle_set(tmp, text, err);
+        free(tmp);
+        if (st == LEV_OK) /* cannot happen: the key is unknown */
+            st = lev_fail(err, LEV_E_UNKNOWN, "", 0, key, "unknown key");
+        return st;
+    }
+    const key_spec *s = &KEYS[k];
+    if (s->act == A_LOCAL)
+        return lev_fail(err, LEV_E_INVALID, "", 0, key,
+                        "is an input from which the vehicle derives a value "
+                        "(see docs/vehicle-file.md), not a value it holds");
+    if (s->act != A_FIELD && s->act != A_ABC && s->act != A_INT)
+        return lev_fail(err, LEV_E_INVALID, "", 0, key,
+                        "is %s, not a number: lev_vehicle_format writes it",
+                        s->type == T_STR ? "a string" : "a table");
+    const char *field = (const char *)v + s->off;
+    if (s->act == A_INT) {
+        int iv;
+        memcpy(&iv, field, sizeof iv);
+        *x = iv;
+    } else {
+        double d;
+        memcpy(&d, field, sizeof d);
+        *x = unconvert(s->conv, d);
+    }
+    return LEV_OK;
+}
+
+int lev_vehicle_key_count(void)
+{
+    return K_COUNT;
+}
+
+/* The unit of a key from its name's suffix (docs/vehicle-file.md: the unit
+ * is in every name). */
+static void key_unit(const char *key, char *out, size_t size)
+{
+    static const char *const SUFFIX[][2] = {
+        {"_J_per_kgK", "J/(kg K)"}, {"_W_per_K", "W/K"},
+        {"_N_per_kmh2", "N/(km/h)^2"}, {"_N_per_kmh", "N/(km/h)"},
+        {"_Ns2pm2", "N s^2/m^2"}, {"_Nspm", "N s/m"}, {"_kgpm3", "kg/m^3"},
+        {"_kgm2", "kg m^2"}, {"_mps2", "m/s^2"}, {"_radps", "rad/s"},
+        {"_mps", "m/s"}, {"_kmh", "km/h"}, {"_rpm", "rpm"}, {"_Nm", "N m"},
+        {"_m2", "m^2"}, {"_mm", "mm"}, {"_kg", "kg"}, {"_Ah", "Ah"},
+        {"_Pa", "Pa"}, {"_pct", "%"}, {"_deg", "deg"}, {"_rad", "rad"},
+        {"_ohm", "ohm"}, {"_hours", "h"}, {"_W", "W"}, {"_V", "V"},
+        {"_A", "A"}, {"_C", "degC"}, {"_K", "K"}, {"_N", "N"}, {"_s", "s"},
+        {"_m", "m"}};
+    size_t n = strlen(key), best = 0;
+    const char *unit = "";
+    for (size_t i = 0; i < sizeof SUFFIX / sizeof *SUFFIX; i++) {
+        size_t m = strlen(SUFFIX[i][0]);
+        if (m <= n && m > best && strcmp(key + n - m, SUFFIX[i][0]) == 0) {
+            best = m;
+            unit = SUFFIX[i][1];
+        }
+    }
+    snprintf(out, size, "%s", unit);
+}
+
+int lev_vehicle_key(int index, lev_key_info *info)
+{
+    if (!info || index < 0 || index >= K_COUNT)
+        return LEV_E_INVALID;
+    const key_spec *s = &KEYS[index];
+    memset(info, 0, sizeof *info);
+    snprintf(info->name, sizeof info->name, "%s.%s", SECTION_NAMES[s->sect],
+             s->key);
+    info->kind = s->type == T_NUM    ? LEV_KEY_NUMBER
+                 : s->type == T_INT  ? LEV_KEY_INTEGER
+                 : s->type == T_STR  ? LEV_KEY_STRING
+                 : s->type == T_ARR1 ? LEV_KEY_TABLE
+                                     : LEV_KEY_MAP;
+    if (s->act == A_FIELD || s->act == A_ABC || s->act == A_INT)
+        info->flags |= LEV_KEY_VALUE;
+    if (s->act == A_LOCAL)
+        info->flags |= LEV_KEY_INPUT;
+    if (s->flags & R_AXIS)
+        info->flags |= LEV_KEY_AXIS;
+    key_unit(s->key, info->unit, sizeof info->unit);
+    if (s->type == T_STR)
+        snprintf(info->range, sizeof info->range, "a string");
+    else
+        range_text(s, info->range, sizeof info->range);
+    info->lo = (s->flags & R_LO) ? s->lo : -INFINITY;
+    info->hi = (s->flags & R_HI) ? s->hi : INFINITY;
+    info->lo_open = !(s->flags & R_LO) || (s->flags & R_LO_OPEN);
+    info->hi_open = !(s->flags & R_HI) || (s->flags & R_HI_OPEN);
+    return LEV_OK;
+}
+
+/* lev_vehicle_check's pass over the key table: every number the vehicle
+ * holds within the range its key has in the file. */
+int lev_vehicle_check_keys(const lev_vehicle *v, const char *file,
+                           lev_error *err)
+{
+    for (int k = 0; k < K_COUNT; k++) {
+        const key_spec *s = &KEYS[k];
+        if (s->conv != C_NONE ||
+            (s->act != A_FIELD && s->act != A_ABC && s->act != A_INT))
+            continue;
+        if (s->act == A_ABC && !v->road_load_abc)
+            continue;
+        double x;
+        const char *field = (const char *)v + s->off;
+        if (s->act == A_INT) {
+            int iv;
+            memcpy(&iv, field, sizeof iv);
+            x = iv;
+        } else {
+            memcpy(&x, field, sizeof x);
+        }
+        if (!isfinite(x) || !in_range(s, x)) {
+            char range[64], name[64];
+            range_text(s, range, sizeof range);
+            snprintf(name, sizeof name, "%s.%s", SECTION_NAMES[s->sect], s->key);
+            return lev_fail(err, LEV_E_INVALID, file ? file : "", 0, name,
+                            "must be %s, is %.17g", range, x);
+        }
+    }
+    return LEV_OK;
+}
+
+/* ------------------------------------------------------------------ */
 /* Writing                                                              */
 /* ------------------------------------------------------------------ */
 

@@ -345,6 +345,53 @@ int lev_vehicle_load(const char *path, const lev_vehicle *base,
 /* Applies one "section.key=value" override (the same keys as the file). */
 int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err);
 
+/* Sets one number "section.key" (the keys of the file and of --set) to
+ * value, with the file's range checks, without formatting or parsing text:
+ * the way a sweep or a fit sets its parameters.  The result is the same,
+ * bit for bit, as lev_vehicle_set(v, "section.key=<value>"); on an error v
+ * is unchanged and err is the one lev_vehicle_set gives.  A non-finite
+ * value is refused. */
+int lev_vehicle_set_number(lev_vehicle *v, const char *key, double value,
+                           lev_error *err);
+
+/* The current value of the number "section.key" in the key's own unit
+ * (vehicle.max_speed_kmh in km/h, grade_pct in %).  Errors: an unknown key
+ * (LEV_E_UNKNOWN, with the nearest key), a key that is not a number of the
+ * vehicle (a string, a table, or an input such as tyre_width_mm from
+ * which a value is derived: LEV_E_INVALID). */
+int lev_vehicle_get(const lev_vehicle *v, const char *key, double *value,
+                    lev_error *err);
+
+/* Every key of the vehicle file, from the one table the reader, --set,
+ * lev_vehicle_set_number, lev_vehicle_get and lev_vehicle_check use. */
+typedef enum lev_key_kind {
+    LEV_KEY_NUMBER = 0,
+    LEV_KEY_INTEGER,
+    LEV_KEY_STRING,
+    LEV_KEY_TABLE,      /* a list of numbers                               */
+    LEV_KEY_MAP         /* a list of rows                                  */
+} lev_key_kind;
+
+#define LEV_KEY_VALUE 1u   /* a value of lev_vehicle: lev_vehicle_get reads it */
+#define LEV_KEY_INPUT 2u   /* an input from which a value is derived          */
+#define LEV_KEY_AXIS 4u    /* a table axis: strictly increasing               */
+
+typedef struct lev_key_info {
+    char name[64];      /* "section.key"                                   */
+    int kind;           /* lev_key_kind                                    */
+    unsigned flags;     /* LEV_KEY_*                                       */
+    char unit[24];      /* from the name's suffix: "kg", "km/h", "" (none) */
+    char range[64];     /* as messages give it: "in [0, 1]", "> 0", "finite" */
+    double lo, hi;      /* the range's ends, -INFINITY / INFINITY when open */
+    int lo_open, hi_open;
+} lev_key_info;
+
+/* How many keys there are. */
+int lev_vehicle_key_count(void);
+
+/* Key `index` (0 .. lev_vehicle_key_count() - 1).  LEV_E_INVALID outside. */
+int lev_vehicle_key(int index, lev_key_info *info);
+
 /* Writes the vehicle as a vehicle file into buf (at most size bytes,
  * always NUL-terminated). Returns the length it needed (like snprintf). */
 size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size);
