@@ -27,19 +27,33 @@ int cmd_cycles(int argc, char **argv)
 int cmd_vehicle(int argc, char **argv)
 {
     const char *spec = NULL;
-    int nsets = 0;
+    int nsets = 0, ngets = 0, keys = 0;
     char **sets = calloc((size_t)argc + 1, sizeof *sets);
-    if (!sets)
+    char **gets = calloc((size_t)argc + 1, sizeof *gets);
+    if (!sets || !gets) {
+        free(sets);
+        free(gets);
         return EXIT_INPUT;
+    }
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            puts("usage: levsim vehicle [--vehicle NAME|FILE] [--set KEY=VALUE]...\n\n"
+            puts("usage: levsim vehicle [--vehicle NAME|FILE] [--set KEY=VALUE]...\n"
+                 "                      [--keys | --get KEY...]\n\n"
                  "Prints the vehicle, after the file and the overrides, as a "
                  "complete vehicle\nfile (every key, maps inline) that "
                  "'levsim run --vehicle FILE' reads back.\nValues derived "
-                 "from others are listed on stderr.");
+                 "from others are listed on stderr.\n\n"
+                 "  --keys      instead, every key of the vehicle file: kind, unit, allowed\n"
+                 "              range and the vehicle's value (docs/vehicle-file.md)\n"
+                 "  --get KEY   instead, the value of one number (section.key, in the\n"
+                 "              key's unit); repeatable");
             free(sets);
+            free(gets);
             return EXIT_OK_;
+        } else if (!strcmp(argv[i], "--keys")) {
+            keys = 1;
+        } else if (!strcmp(argv[i], "--get") && i + 1 < argc) {
+            gets[ngets++] = argv[++i];
         } else if (!strcmp(argv[i], "--vehicle") && i + 1 < argc) {
             spec = argv[++i];
         } else if (!strcmp(argv[i], "--set") && i + 1 < argc) {
@@ -48,6 +62,7 @@ int cmd_vehicle(int argc, char **argv)
             fprintf(stderr, "levsim vehicle: unknown option or missing value '%s'\n",
                     argv[i]);
             free(sets);
+            free(gets);
             return EXIT_USAGE;
         }
     }
@@ -60,6 +75,37 @@ int cmd_vehicle(int argc, char **argv)
     if (st) {
         fprintf(stderr, "levsim vehicle: %s\n", err.message[0] ? err.message : lev_status_name(st));
         rc = EXIT_INPUT;
+    } else if (keys) {
+        static const char *const KIND[] = {"number", "integer", "string",
+                                           "table", "map"};
+        printf("%-40s %-8s %-12s %-22s %s\n", "key", "kind", "unit", "allowed",
+               "value");
+        for (int k = 0; k < lev_vehicle_key_count(); k++) {
+            lev_key_info ki;
+            if (lev_vehicle_key(k, &ki))
+                continue;
+            char value[48] = "";
+            double x;
+            if ((ki.flags & LEV_KEY_VALUE) &&
+                lev_vehicle_get(v, ki.name, &x, NULL) == LEV_OK)
+                snprintf(value, sizeof value, "%.10g", x);
+            else if (ki.flags & LEV_KEY_INPUT)
+                snprintf(value, sizeof value, "(input: derives a value)");
+            printf("%-40s %-8s %-12s %-22s %s\n", ki.name,
+                   KIND[ki.kind >= 0 && ki.kind < 5 ? ki.kind : 0],
+                   ki.unit[0] ? ki.unit : "-", ki.range, value);
+        }
+    } else if (ngets) {
+        for (int g = 0; g < ngets; g++) {
+            double x;
+            if ((st = lev_vehicle_get(v, gets[g], &x, &err))) {
+                fprintf(stderr, "levsim vehicle: --get: %s\n",
+                        err.message);
+                rc = EXIT_USAGE;
+                break;
+            }
+            printf("%s = %.17g\n", gets[g], x);
+        }
     } else {
         size_t need = lev_vehicle_format(v, NULL, 0) + 1;
         char *buf = malloc(need);
@@ -75,5 +121,6 @@ int cmd_vehicle(int argc, char **argv)
     }
     free(v);
     free(sets);
+    free(gets);
     return rc;
 }

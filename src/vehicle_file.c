@@ -2624,6 +2624,12 @@ int lev_vehicle_get(const lev_vehicle *v, const char *key, double *x,
         snprintf(text, sizeof text, "%.140s=0", key);
         int st = strchr(key, '=') ? LEV_OK : lev_vehicle_set(tmp, text, err);
         free(tmp);
+        if (st && err && strncmp(err->message, "--set: ", 7) == 0) {
+            /* not an option: the message without "--set: " */
+            lev_error copy = *err;
+            lev_fail(err, st, "", 0, copy.field, "%s", copy.message + 7 +
+                     (copy.field[0] ? strlen(copy.field) + 2 : 0));
+        }
         if (st == LEV_OK) /* cannot happen: the key is unknown */
             st = lev_fail(err, LEV_E_UNKNOWN, "", 0, key, "unknown key");
         return st;

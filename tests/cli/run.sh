@@ -43,4 +43,12 @@ expect 0 "WMTC_PART1_REDUCED" -- "$LEVSIM" cycles
 expect 0 "--set KEY=VALUE" -- "$LEVSIM" run --help
 expect 0 "commands:" -- "$LEVSIM" --help
 expect 0 "levsim" -- "$LEVSIM" --version
+# the vehicle's keys: listed with unit, range and value; one read back
+expect 0 "vehicle.mass_kg                          number   kg           in [1, 1e+06]          1919" -- "$LEVSIM" vehicle --vehicle changchun --keys
+expect 0 "vehicle.road_A_N = 193.40000000000001" -- "$LEVSIM" vehicle --vehicle changchun --get vehicle.road_A_N
+expect 0 "vehicle.max_speed_kmh = 75" -- "$LEVSIM" vehicle --set vehicle.max_speed_kmh=75 --get vehicle.max_speed_kmh
+expect 1 "did you mean 'mass_kg'" -- "$LEVSIM" vehicle --get vehicle.mass
+expect 1 "is an input from which the vehicle derives a value" -- "$LEVSIM" vehicle --get vehicle.width_mm
+"$LEVSIM" vehicle --keys > "$TMP/keys.txt"
+check "--keys lists every key once (more than 100)" test "$(tail -n +2 "$TMP/keys.txt" | awk '{print $1}' | sort -u | wc -l)" -gt 100
 finish
