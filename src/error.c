@@ -1,5 +1,6 @@
 /* Status names, error reports and whole-file reading. */
 #include "internal.h"
+#include "levsim/version.h"
 
 #include <errno.h>
 #include <stdarg.h>
@@ -18,6 +19,7 @@ const char *lev_status_name(int status)
     case LEV_E_UNKNOWN: return "unknown name";
     case LEV_E_DEPLETED: return "battery depleted";
     case LEV_E_RANGE: return "out of range";
+    case LEV_E_ABI: return "ABI mismatch";
     default: return "unknown status";
     }
 }
@@ -147,5 +149,35 @@ int lev_read_file(const char *path, char **text, size_t *len, lev_error *err)
     *text = buf;
     if (len)
         *len = n;
+    return LEV_OK;
+}
+
+lev_abi lev_abi_library(void)
+{
+    return LEV_ABI_CALLER;
+}
+
+int lev_abi_check(lev_abi caller, lev_error *err)
+{
+    lev_abi lib = LEV_ABI_CALLER;
+    static const char *const NAMES[] = {"lev_vehicle", "lev_model", "lev_state",
+                                        "lev_step", "lev_summary", "lev_cycle"};
+    const size_t mine[6] = {lib.vehicle, lib.model, lib.state, lib.step,
+                            lib.summary, lib.cycle};
+    const size_t theirs[6] = {caller.vehicle, caller.model, caller.state,
+                              caller.step, caller.summary, caller.cycle};
+    if (caller.version != lib.version)
+        return lev_fail(err, LEV_E_ABI, "", 0, "",
+                        "the program was compiled against the headers of ABI "
+                        "%u, this liblevsim %s is ABI %u: rebuild the program "
+                        "against this library",
+                        caller.version, LEVSIM_VERSION, lib.version);
+    for (int i = 0; i < 6; i++)
+        if (mine[i] != theirs[i])
+            return lev_fail(err, LEV_E_ABI, "", 0, "",
+                            "the program's %s has %zu bytes, this liblevsim "
+                            "%s's %zu: it was compiled against other headers; "
+                            "rebuild it against this library",
+                            NAMES[i], theirs[i], LEVSIM_VERSION, mine[i]);
     return LEV_OK;
 }

@@ -33,12 +33,24 @@ static void axis_prepare(lev_axis *a, const double *x, int n)
     }
 }
 
-int lev_model_init(lev_model *m, const lev_vehicle *v, lev_error *err)
+int lev_model_init_abi(lev_model *m, const lev_vehicle *v, lev_error *err,
+                       lev_abi caller)
 {
-    int st = lev_vehicle_check(v, "", err);
+    int st = lev_abi_check(caller, err);
+    if (st) {
+        if (m)
+            m->abi_stamp = 0; /* the first member, at any size: refused */
+        return st;
+    }
+    if (!m || !v)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_model_init: no model or no vehicle");
+    m->abi_stamp = 0;
+    st = lev_vehicle_check(v, "", err);
     if (st)
         return st;
     memset(m, 0, sizeof *m);
+    m->abi_stamp = LEV_ABI_STAMP;
     m->veh = *v;
     m->mass_at_kg = v->mass_kg * v->apparent_mass_coef;
     if (v->gearbox == LEV_GEARBOX_CVT && v->ratio_count > 1) {
@@ -159,9 +171,16 @@ static inline double eval2(const lev_axis *ax, const lev_axis *ay,
     return a + fx * (b - a);
 }
 
-int lev_state_init(const lev_model *m, lev_state *s, double soc0)
+int lev_state_init_abi(const lev_model *m, lev_state *s, double soc0,
+                       lev_abi caller)
 {
+    if (lev_abi_check(caller, NULL) || !s)
+        return s ? LEV_E_ABI : LEV_E_INVALID;
     memset(s, 0, sizeof *s);
+    if (!m || m->abi_stamp != LEV_ABI_STAMP) {
+        s->soc = NAN; /* not a model lev_model_init prepared */
+        return LEV_E_INVALID;
+    }
     if (!(soc0 >= 0.0 && soc0 <= 1.0)) { /* NaN included */
         s->soc = NAN; /* a stepper fed this state refuses every step */
         return LEV_E_INVALID;

@@ -112,7 +112,14 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         lev_run_options_default(&def);
         o = &def;
     }
+    if (!m || !sum)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_run: no model or no summary");
     memset(sum, 0, sizeof *sum);
+    if (m->abi_stamp != LEV_ABI_STAMP)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "model",
+                        "not a model lev_model_init prepared (or one it "
+                        "refused)");
     if (!c || c->n < 1 || !c->speed_mps)
         return lev_fail(err, LEV_E_INVALID, c ? c->name : "", 0, "cycle",
                         "the cycle has no samples");

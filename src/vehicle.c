@@ -260,8 +260,12 @@ static void no_climate(lev_vehicle *v)
     v->cooling_WpK = v->cooling_max_W = 0.0;
 }
 
-void lev_vehicle_default(lev_vehicle *v)
+int lev_vehicle_default_abi(lev_vehicle *v, lev_abi caller)
 {
+    if (lev_abi_check(caller, NULL))
+        return LEV_E_ABI;
+    if (!v)
+        return LEV_E_INVALID;
     memset(v, 0, sizeof *v);
     snprintf(v->name, sizeof v->name, "quadricycle");
 
@@ -332,6 +336,7 @@ void lev_vehicle_default(lev_vehicle *v)
     v->battery_ua_WpK = 5.0;
     v->battery_ua_cabin_WpK = 0.0;
     no_climate(v);
+    return LEV_OK;
 }
 
 static const char *const PRESETS[] = {"quadricycle", "quadricycle-initial",
@@ -510,8 +515,15 @@ static void preset_changchun(lev_vehicle *v)
     li_ion_charge_factor(v);
 }
 
-int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err)
+int lev_vehicle_preset_abi(const char *name, lev_vehicle *v, lev_error *err,
+                           lev_abi caller)
 {
+    int abi = lev_abi_check(caller, err);
+    if (abi)
+        return abi;
+    if (!v)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_vehicle_preset: no vehicle");
     if (!name || strcmp(name, "quadricycle") == 0) {
         lev_vehicle_default(v);
         return LEV_OK;

@@ -47,7 +47,8 @@ typedef enum lev_status {
     LEV_E_NOMEM = 4,     /* an allocation failed                             */
     LEV_E_UNKNOWN = 5,   /* a name (key, preset, cycle) that does not exist  */
     LEV_E_DEPLETED = 6,  /* the battery reached its SOC floor during a run   */
-    LEV_E_RANGE = 7      /* a value outside what a table or limit allows     */
+    LEV_E_RANGE = 7,     /* a value outside what a table or limit allows     */
+    LEV_E_ABI = 8        /* the program was compiled against other headers   */
 } lev_status;
 
 typedef struct lev_error {
@@ -297,15 +298,60 @@ int lev_road_load_from_abc(const lev_vehicle *v, double A_N, double B_Nspm,
                            double C_Ns2pm2, double v_max_mps, double *kr,
                            double *cx, lev_error *err);
 
+/* ------------------------------------------------------------------ */
+/* ABI: what a program was compiled with                                */
+/* ------------------------------------------------------------------ */
+
+/* The structs above and below are public by value, so a program must run
+ * with a library built from the same headers.  LEV_ABI_VERSION changes
+ * with any change of their layout; the functions that make a vehicle, a
+ * model or a state are macros that pass the version and the sizes the
+ * program was compiled with (LEV_ABI_CALLER) to the library, which refuses
+ * a mismatch with LEV_E_ABI and a message that says what differs, and
+ * writes nothing (a model it refused is one lev_run refuses).  A binding
+ * that calls the library directly (Python's cffi) passes its own sizes to
+ * the *_abi functions. */
+#define LEV_ABI_VERSION 1u
+
+typedef struct lev_abi {
+    unsigned version;
+    size_t vehicle, model, state, step, summary, cycle;
+} lev_abi;
+
+#ifdef __cplusplus
+#define LEV_ABI_CALLER                                                       \
+    (lev_abi{LEV_ABI_VERSION, sizeof(lev_vehicle), sizeof(lev_model),        \
+             sizeof(lev_state), sizeof(lev_step), sizeof(lev_summary),       \
+             sizeof(lev_cycle)})
+#else
+#define LEV_ABI_CALLER                                                       \
+    ((lev_abi){LEV_ABI_VERSION, sizeof(lev_vehicle), sizeof(lev_model),      \
+               sizeof(lev_state), sizeof(lev_step), sizeof(lev_summary),     \
+               sizeof(lev_cycle)})
+#endif
+
+/* LEV_OK when `caller` is this library's ABI, else LEV_E_ABI (err says
+ * which size or version differs). */
+int lev_abi_check(lev_abi caller, lev_error *err);
+
+/* This library's own (what LEV_ABI_CALLER gives in its build). */
+lev_abi lev_abi_library(void);
+
 /* Fills *v with the default vehicle: the thesis quadricycle with the
- * calibrated values of its section 4.3 (K_r 0.006, aux 200 W). */
-void lev_vehicle_default(lev_vehicle *v);
+ * calibrated values of its section 4.3 (K_r 0.006, aux 200 W).
+ * lev_vehicle_default(v) is lev_vehicle_default_abi(v, LEV_ABI_CALLER):
+ * LEV_OK, or LEV_E_ABI with *v untouched. */
+int lev_vehicle_default_abi(lev_vehicle *v, lev_abi caller);
+#define lev_vehicle_default(v) ((void)lev_vehicle_default_abi((v), LEV_ABI_CALLER))
 
 /* Known preset names: "quadricycle", "quadricycle-initial" (table 3.2 first
  * estimates: K_r 0.002, aux 130 W), "twizy" and "changchun" (the vehicles
  * of the shipped logs, docs/presets.md), "changchun-dyno" (that car in a
  * dynamometer's test cell). Returns LEV_E_UNKNOWN for others. */
-int lev_vehicle_preset(const char *name, lev_vehicle *v, lev_error *err);
+int lev_vehicle_preset_abi(const char *name, lev_vehicle *v, lev_error *err,
+                           lev_abi caller);
+#define lev_vehicle_preset(name, v, err)                                      \
+    lev_vehicle_preset_abi((name), (v), (err), LEV_ABI_CALLER)
 
 /* NULL-terminated list of preset names. */
 const char *const *lev_vehicle_preset_names(void);
@@ -474,6 +520,7 @@ typedef struct lev_gear {
 /* Prepared model: the vehicle plus derived constants.  Plain value, no
  * pointers into other objects: copy it, share it read-only across threads. */
 typedef struct lev_model {
+    unsigned abi_stamp;       /* set by lev_model_init: LEV_ABI_VERSION's  */
     lev_vehicle veh;
     double mass_at_kg;        /* apparent translating mass with C_at       */
     double ratio_step;        /* spacing of admissible ratios              */
@@ -499,7 +546,11 @@ typedef struct lev_model {
         ax_ocv, ax_r, ax_chg;
 } lev_model;
 
-int lev_model_init(lev_model *m, const lev_vehicle *v, lev_error *err);
+/* Prepares m from v (checked with lev_vehicle_check).  lev_model_init is
+ * lev_model_init_abi(..., LEV_ABI_CALLER). */
+int lev_model_init_abi(lev_model *m, const lev_vehicle *v, lev_error *err,
+                       lev_abi caller);
+#define lev_model_init(m, v, err) lev_model_init_abi((m), (v), (err), LEV_ABI_CALLER)
 
 /* Per-step state: fixed size, owned by the caller. */
 typedef struct lev_state {
@@ -514,9 +565,13 @@ typedef struct lev_state {
 
 /* SOC soc0, the pack at the vehicle's ambient_C (set battery_temp_C after
  * the call for a pack that starts colder or warmer).  LEV_OK, or
- * LEV_E_INVALID for a soc0 that is not within 0 .. 1 (NaN included): the
- * state is then one that lev_step_advance refuses. */
-int lev_state_init(const lev_model *m, lev_state *s, double soc0);
+ * LEV_E_INVALID for a soc0 that is not within 0 .. 1 (NaN included) or a
+ * model lev_model_init did not prepare: the state is then one that
+ * lev_step_advance refuses; LEV_E_ABI (see LEV_ABI_CALLER) with *s
+ * untouched. */
+int lev_state_init_abi(const lev_model *m, lev_state *s, double soc0,
+                       lev_abi caller);
+#define lev_state_init(m, s, soc0) lev_state_init_abi((m), (s), (soc0), LEV_ABI_CALLER)
 
 /* Flags of a step (bit mask). */
 enum {

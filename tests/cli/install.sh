@@ -91,4 +91,34 @@ expect 0 "" -- "$TMP/cm/build/user-shared"
 check "find_package(levsim): levsim::levsim runs ECE-15 as levsim does" grep -q " $km\$" "$TMP/out"
 expect 0 "" -- "$TMP/cm/build/user-static"
 check "find_package(levsim): levsim::levsim_static too" grep -q " $km\$" "$TMP/out"
+# the examples (examples/), built against the install both ways and run
+ref=$("$LEVSIM" run --vehicle twizy --cycle WLTC_CLASS1 --json "$TMP/wltc.json" >/dev/null &&
+      python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print("%.3f km, %.1f Wh/km" % (d["distance_km"], d["battery_Wh_per_km"]))' "$TMP/wltc.json" 2>/dev/null)
+if command -v pkg-config >/dev/null 2>&1; then
+  for ex in run_cycle realtime sweep; do
+    # shellcheck disable=SC2046
+    expect 0 "" -- cc -Wall -Werror -o "$TMP/ex-$ex" "$SRC/examples/$ex.c" $(pkg-config --cflags --libs levsim) -lm
+  done
+  expect 0 "twizy on WLTC_CLASS1: $ref" -- env LD_LIBRARY_PATH="$LIB" "$TMP/ex-run_cycle" twizy WLTC_CLASS1
+  expect 1 "unknown" -- env LD_LIBRARY_PATH="$LIB" "$TMP/ex-run_cycle" no-such-car
+  expect 0 "lev_run on the same profile" -- env LD_LIBRARY_PATH="$LIB" "$TMP/ex-realtime" </dev/null
+  check "realtime: stepping and lev_run give the same SOC" grep -q "(the same)" "$TMP/out"
+  printf '0\n10\n20\n30\n30\n30\n20\n0\n' > "$TMP/speeds.txt"
+  expect 0 "8 steps" -- sh -c "LD_LIBRARY_PATH='$LIB' '$TMP/ex-realtime' twizy < '$TMP/speeds.txt'"
+  check "realtime on stdin: the same SOC" grep -q "(the same)" "$TMP/out"
+  expect 0 "49 combinations x 2 trips" -- env LD_LIBRARY_PATH="$LIB" "$TMP/ex-sweep" \
+    "$SRC/data/logs/twizy.map" "$SRC/data/logs/twizy_T3_05_25_2021_1.csv" \
+    "$SRC/data/logs/twizy_T1_06_30_2021_1_rows1-900.csv"
+  # the same grid through levsim sweep names the same best cell
+  best=$(sed -n 's/^best: \(vehicle.rolling_coef=[^ ]*\) \(aux.power_W=[^,]*\),.*/\1 \2/p' "$TMP/out")
+  "$LEVSIM" sweep --vehicle twizy --mapping "$SRC/data/logs/twizy.map" \
+    --param vehicle.rolling_coef=0.004:0.016:7 --param aux.power_W=0:600:7 \
+    "$SRC/data/logs/twizy_T3_05_25_2021_1.csv" "$SRC/data/logs/twizy_T1_06_30_2021_1_rows1-900.csv" > "$TMP/sweep.txt" 2>&1
+  k=$(echo "$best" | sed 's/vehicle.rolling_coef=\([^ ]*\) aux.power_W=\(.*\)/\1/'); a=$(echo "$best" | sed 's/.*aux.power_W=//')
+  check "sweep example's best cell ($best) is levsim sweep's" grep -q -- "--set vehicle.rolling_coef=$k --set aux.power_W=$a" "$TMP/sweep.txt"
+fi
+expect 0 "" -- cmake -S "$SRC/examples" -B "$TMP/exbuild" -DCMAKE_PREFIX_PATH="$P"
+expect 0 "" -- cmake --build "$TMP/exbuild"
+expect 0 "twizy on WLTC_CLASS1: $ref" -- env LD_LIBRARY_PATH="$LIB" "$TMP/exbuild/run_cycle" twizy WLTC_CLASS1
+expect 0 "(the same)" -- env LD_LIBRARY_PATH="$LIB" "$TMP/exbuild/realtime" </dev/null
 finish
