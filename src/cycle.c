@@ -584,6 +584,86 @@ static void resample(const csv_data *d, lev_cycle *c, int with_grade)
     }
 }
 
+/* The samples read (by the CSV reader or from arrays) into the cycle:
+ * shifted to start at 0, elevation turned into grade, resampled to dt_s.
+ * Frees d.  last_line: where a too-short cycle is reported. */
+static int finish_cycle(csv_data *d, const char *file, const char *name,
+                        double dt_s, int with_grade, int elevation,
+                        const char *grade_name, const char *time_name,
+                        int last_line, lev_cycle *out, lev_error *err)
+{
+    int rc;
+    if (d->n < 2) {
+        size_t found = d->n;
+        csv_data_free(d);
+        return lev_fail(err, LEV_E_INVALID, file,
+                        last_line, "",
+                        "a cycle needs at least 2 samples, found %zu", found);
+    }
+
+    /* the cycle starts at 0 whatever the first time in the file */
+    double t0 = d->t_s[0], t_last = d->t_s[d->n - 1];
+    for (size_t i = 0; i < d->n; i++)
+        d->t_s[i] -= t0;
+    double t_end = d->t_s[d->n - 1];
+    if (!isfinite(t_end)) { /* was reported as "a inf s cycle" */
+        csv_data_free(d);
+        return lev_fail(err, LEV_E_INVALID, file, 0, "time_s",
+                        "the times run from %g s to %g s: a span beyond the "
+                        "range of a double",
+                        t0, t_last);
+    }
+    if (t_end / dt_s > CYCLE_SAMPLES_MAX) {
+        csv_data_free(d);
+        return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
+                        "a %g s cycle at a %g s step needs more than %.0f "
+                        "samples",
+                        t_end, dt_s, CYCLE_SAMPLES_MAX);
+    }
+    /* The shift rounds: two times the file gives apart can become equal
+     * (rows at -9e7, 1e-9 and 2e-9 s), and resample() would then divide
+     * 0 by 0 and put a NaN speed into the cycle (found in review while
+     * writing the fuzz target, which now checks every speed: fuzz/crashes/
+     * cycle_csv/shift-equal-times-nan.csv). */
+    for (size_t i = 1; i < d->n; i++) {
+        if (!(d->t_s[i] > d->t_s[i - 1])) {
+            int line = d->line[i], prev = d->line[i - 1];
+            csv_data_free(d);
+            return lev_fail(err, LEV_E_INVALID, file, line, time_name,
+                            "time is too close to that of line %d to be told "
+                            "apart once the cycle is shifted to start at 0 "
+                            "(the first time is %g s)",
+                            prev, t0);
+        }
+    }
+    if (elevation &&
+        (rc = elevation_to_grade(d, file, grade_name, err))) {
+        csv_data_free(d);
+        return rc;
+    }
+
+    double n_steps = floor(t_end / dt_s + 1e-9);
+    size_t n = (size_t)n_steps + 1;
+    rc = lev_cycle_alloc(out, n, dt_s, err);
+    if (rc) {
+        csv_data_free(d);
+        return rc;
+    }
+    if (with_grade) {
+        out->grade_rad = calloc(n, sizeof *out->grade_rad);
+        if (!out->grade_rad) {
+            csv_data_free(d);
+            lev_cycle_free(out);
+            return lev_fail(err, LEV_E_NOMEM, file, 0, "",
+                            "out of memory for a cycle of %zu samples", n);
+        }
+    }
+    resample(d, out, with_grade);
+    copy_span(out->name, sizeof out->name, name, name + strlen(name));
+    csv_data_free(d);
+    return LEV_OK;
+}
+
 /* The parser proper: `file` names the source in messages, `name` becomes
  * lev_cycle.name. */
 static int parse_cycle(const char *text, const char *file, const char *name,
@@ -625,75 +705,11 @@ static int parse_cycle(const char *text, const char *file, const char *name,
             return rc;
         }
     }
-    if (d.n < 2) {
-        size_t found = d.n;
-        csv_data_free(&d);
-        return lev_fail(err, LEV_E_INVALID, file,
-                        found ? ln.number : header_line, "",
-                        "a cycle needs at least 2 samples, found %zu", found);
-    }
-
-    /* the cycle starts at 0 whatever the first time in the file */
-    double t0 = d.t_s[0], t_last = d.t_s[d.n - 1];
-    for (size_t i = 0; i < d.n; i++)
-        d.t_s[i] -= t0;
-    double t_end = d.t_s[d.n - 1];
-    if (!isfinite(t_end)) { /* was reported as "a inf s cycle" */
-        csv_data_free(&d);
-        return lev_fail(err, LEV_E_INVALID, file, 0, "time_s",
-                        "the times run from %g s to %g s: a span beyond the "
-                        "range of a double",
-                        t0, t_last);
-    }
-    if (t_end / dt_s > CYCLE_SAMPLES_MAX) {
-        csv_data_free(&d);
-        return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
-                        "a %g s cycle at a %g s step needs more than %.0f "
-                        "samples",
-                        t_end, dt_s, CYCLE_SAMPLES_MAX);
-    }
-    /* The shift rounds: two times the file gives apart can become equal
-     * (rows at -9e7, 1e-9 and 2e-9 s), and resample() would then divide
-     * 0 by 0 and put a NaN speed into the cycle (found in review while
-     * writing the fuzz target, which now checks every speed: fuzz/crashes/
-     * cycle_csv/shift-equal-times-nan.csv). */
-    for (size_t i = 1; i < d.n; i++) {
-        if (!(d.t_s[i] > d.t_s[i - 1])) {
-            int line = d.line[i], prev = d.line[i - 1];
-            csv_data_free(&d);
-            return lev_fail(err, LEV_E_INVALID, file, line, h.name[h.time_col],
-                            "time is too close to that of line %d to be told "
-                            "apart once the cycle is shifted to start at 0 "
-                            "(the first time is %g s)",
-                            prev, t0);
-        }
-    }
-    if (h.grade_role == COL_ELEVATION_M &&
-        (rc = elevation_to_grade(&d, file, h.name[h.grade_col], err))) {
-        csv_data_free(&d);
-        return rc;
-    }
-
-    double n_steps = floor(t_end / dt_s + 1e-9);
-    size_t n = (size_t)n_steps + 1;
-    rc = lev_cycle_alloc(out, n, dt_s, err);
-    if (rc) {
-        csv_data_free(&d);
-        return rc;
-    }
-    if (h.grade_col >= 0) {
-        out->grade_rad = calloc(n, sizeof *out->grade_rad);
-        if (!out->grade_rad) {
-            csv_data_free(&d);
-            lev_cycle_free(out);
-            return lev_fail(err, LEV_E_NOMEM, file, 0, "",
-                            "out of memory for a cycle of %zu samples", n);
-        }
-    }
-    resample(&d, out, h.grade_col >= 0);
-    copy_span(out->name, sizeof out->name, name, name + strlen(name));
-    csv_data_free(&d);
-    return LEV_OK;
+    return finish_cycle(&d, file, name, dt_s, h.grade_col >= 0,
+                        h.grade_role == COL_ELEVATION_M,
+                        h.grade_col >= 0 ? h.name[h.grade_col] : "",
+                        h.name[h.time_col], d.n ? ln.number : header_line, out,
+                        err);
 }
 
 int lev_cycle_parse_csv(const char *text, const char *file, double dt_s,
@@ -752,6 +768,77 @@ const char *lev_cycle_builtin_describe(const char *name)
 {
     const struct lev_builtin_cycle *b = find_builtin(name);
     return b ? b->description : NULL;
+}
+
+int lev_cycle_from_samples(const char *name, size_t n, const double *time_s,
+                           const double *speed_mps, const double *grade_rad,
+                           double dt_s, lev_cycle *out, lev_error *err)
+{
+    const char *file = name ? name : "";
+    if (!out)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "", "no cycle given");
+    memset(out, 0, sizeof *out);
+    if (!time_s || !speed_mps)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "",
+                        "no time or no speed samples given");
+    int rc = check_dt(dt_s, file, err);
+    if (rc)
+        return rc;
+    if (n > (size_t)CYCLE_SAMPLES_MAX)
+        return lev_fail(err, LEV_E_INVALID, file, 0, "",
+                        "%zu samples: at most %.0f", n, CYCLE_SAMPLES_MAX);
+    csv_data d = {0};
+    for (size_t i = 0; i < n; i++) {
+        int line = (int)i + 1; /* the sample's number, 1-based */
+        double t = time_s[i], v = speed_mps[i];
+        double g = grade_rad ? grade_rad[i] : 0.0;
+        const char *bad = NULL, *field = "";
+        char why[160] = "";
+        if (!isfinite(t)) {
+            field = "time_s";
+            snprintf(why, sizeof why, "time %g is not a finite number", t);
+        } else if (d.n > 0 && !(t > d.t_s[d.n - 1])) {
+            field = "time_s";
+            snprintf(why, sizeof why,
+                     "time %g s is not after %g s of sample %d: time must "
+                     "increase strictly",
+                     t, d.t_s[d.n - 1], d.line[d.n - 1]);
+        } else if (!isfinite(v)) {
+            field = "speed_mps";
+            snprintf(why, sizeof why, "speed %g is not a finite number", v);
+        } else if (v < 0.0) {
+            field = "speed_mps";
+            snprintf(why, sizeof why, "negative speed %g", v);
+        } else if (v * 3.6 > CYCLE_SPEED_MAX_KMH) {
+            field = "speed_mps";
+            snprintf(why, sizeof why, "speed %g m/s is above the %g km/h limit",
+                     v, CYCLE_SPEED_MAX_KMH);
+        } else if (!(fabs(g) < CYCLE_GRADE_MAX_RAD)) {
+            field = "grade_rad";
+            snprintf(why, sizeof why,
+                     "grade %g rad is not finite or steeper than the model "
+                     "takes: at most %g rad (%.4g %%) either way",
+                     g, CYCLE_GRADE_MAX_RAD, 100.0 * tan(CYCLE_GRADE_MAX_RAD));
+        }
+        bad = why[0] ? why : NULL;
+        if (bad) {
+            csv_data_free(&d);
+            return lev_fail(err, LEV_E_INVALID, file, line, field, "sample %d: %s",
+                            line, bad);
+        }
+        if (d.n == d.cap && grow(&d)) {
+            csv_data_free(&d);
+            return lev_fail(err, LEV_E_NOMEM, file, line, "", "out of memory");
+        }
+        d.t_s[d.n] = t;
+        d.v_mps[d.n] = v;
+        d.g[d.n] = g;
+        d.line[d.n] = line;
+        d.n++;
+    }
+    return finish_cycle(&d, file, name ? name : "samples", dt_s,
+                        grade_rad != NULL, 0, "grade_rad", "time_s",
+                        (int)(n ? n : 1), out, err);
 }
 
 int lev_cycle_builtin(const char *name, double dt_s, lev_cycle *out,

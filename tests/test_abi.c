@@ -6,6 +6,7 @@
 #include "check.h"
 #include "levsim/levsim.h"
 
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -85,6 +86,56 @@ int main(void)
     CHECK_INT(lev_model_init(m, NULL, &err), LEV_E_INVALID);
     CHECK_INT(lev_run(NULL, &c, NULL, NULL, &sum, &err), LEV_E_INVALID);
     CHECK_INT(lev_state_init(m, NULL, 0.5), LEV_E_INVALID);
+
+    /* the step's fields: every member once, in order, covering the struct */
+    {
+        int n = lev_step_field_count();
+        size_t covered = 0, prev_end = 0;
+        int in_order = 1, flags_last = 0;
+        for (int i = 0; i < n; i++) {
+            const char *name;
+            size_t off;
+            int is_u;
+            CHECK_INT(lev_step_field(i, &name, &off, &is_u), LEV_OK);
+            size_t size = is_u ? sizeof(unsigned) : sizeof(double);
+            in_order &= off >= prev_end;
+            prev_end = off + size;
+            covered += size;
+            if (i == n - 1)
+                flags_last = is_u && strcmp(name, "flags") == 0 &&
+                             off == offsetof(lev_step, flags);
+            if (strcmp(name, "soc") == 0)
+                CHECK_INT(off, offsetof(lev_step, soc));
+        }
+        CHECK(in_order);
+        CHECK(flags_last);
+        /* all but the tail padding */
+        CHECK(covered <= sizeof(lev_step) && sizeof(lev_step) - covered < sizeof(double));
+        CHECK_INT(lev_step_field(n, NULL, NULL, NULL), LEV_E_INVALID);
+    }
+    /* the summary's named values: the JSON's keys, with the units applied */
+    {
+        int n = lev_summary_key_count();
+        CHECK(n > 70);
+        CHECK(lev_summary_key(n) == NULL && lev_summary_key(-1) == NULL);
+        double *vals = malloc((size_t)n * sizeof *vals);
+        lev_run_options o;
+        lev_run_options_default(&o);
+        CHECK_INT(lev_summary_values(&sum, v, &c, &o, vals, n), LEV_OK);
+        CHECK_INT(lev_summary_values(&sum, v, &c, &o, vals, n - 1), LEV_E_RANGE);
+        CHECK_INT(lev_summary_values(NULL, v, &c, &o, vals, n), LEV_E_INVALID);
+        int found = 0;
+        for (int i = 0; i < n; i++) {
+            if (strcmp(lev_summary_key(i), "distance_km") == 0)
+                found += vals[i] == sum.distance_m / 1000.0;
+            if (strcmp(lev_summary_key(i), "final_soc") == 0)
+                found += vals[i] == sum.soc_final;
+            if (strcmp(lev_summary_key(i), "depleted_time_s") == 0)
+                found += isnan(vals[i]) && i == n - 1;
+        }
+        CHECK_INT(found, 3);
+        free(vals);
+    }
 
     lev_cycle_free(&c);
     free(v);

@@ -689,6 +689,66 @@ static void test_files_and_alloc(void)
     CHECK_INT(lev_cycle_alloc(&c, 0, 1.0, &err), LEV_E_INVALID);
 }
 
+/* Arrays give the same cycle as the same samples written as CSV; bad
+ * samples are refused with their number. */
+static void test_from_samples(void)
+{
+    enum { N = 57 };
+    double t[N], v[N], g[N];
+    char *csv = malloc(N * 80 + 64);
+    size_t len = (size_t)sprintf(csv, "time_s,speed_mps,grade_rad\n");
+    for (int i = 0; i < N; i++) {
+        t[i] = 3.0 + 0.7 * i + 0.05 * (i % 3);      /* irregular, not from 0 */
+        v[i] = 10.0 * fabs(sin(0.3 * i)) + 0.1 * i;
+        g[i] = 0.02 * sin(0.11 * i);
+        len += (size_t)sprintf(csv + len, "%.17g,%.17g,%.17g\n", t[i], v[i], g[i]);
+    }
+    lev_error err;
+    for (int k = 0; k < 3; k++) {
+        double dt = k == 0 ? 1.0 : k == 1 ? 0.1 : 2.5;
+        lev_cycle a, b;
+        CHECK(lev_cycle_from_samples("arrays", N, t, v, g, dt, &a, &err) == LEV_OK);
+        CHECK(lev_cycle_parse_csv(csv, "text", dt, &b, &err) == LEV_OK);
+        CHECK(a.n == b.n && a.n > 10);
+        CHECK(a.grade_rad != NULL && b.grade_rad != NULL);
+        CHECK(memcmp(a.speed_mps, b.speed_mps, a.n * sizeof(double)) == 0);
+        CHECK(memcmp(a.grade_rad, b.grade_rad, a.n * sizeof(double)) == 0);
+        CHECK(strcmp(a.name, "arrays") == 0);
+        lev_cycle_free(&a);
+        lev_cycle_free(&b);
+    }
+    lev_cycle c;
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 1.0, &c, &err) == LEV_OK);
+    CHECK(c.grade_rad == NULL);
+    lev_cycle_free(&c);
+    /* bad samples: their number in the message */
+    double keep = v[9];
+    v[9] = NAN;
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(err.line == 10 && strstr(err.message, "sample 10") && strstr(err.message, "finite"));
+    v[9] = -1.0;
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "negative speed") != NULL);
+    v[9] = 1e4;
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "above") != NULL);
+    v[9] = keep;
+    double tk = t[20];
+    t[20] = t[19];
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(err.line == 21 && strstr(err.message, "increase strictly"));
+    t[20] = tk;
+    g[5] = 1.0;
+    CHECK(lev_cycle_from_samples("x", N, t, v, g, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(strcmp(err.field, "grade_rad") == 0);
+    CHECK(lev_cycle_from_samples("x", 1, t, v, NULL, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "at least 2 samples") != NULL);
+    CHECK(lev_cycle_from_samples("x", N, NULL, v, NULL, 1.0, &c, &err) == LEV_E_INVALID);
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 0.0, &c, &err) == LEV_E_INVALID);
+    CHECK(lev_cycle_from_samples("x", N, t, v, NULL, 1.0, NULL, &err) == LEV_E_INVALID);
+    free(csv);
+}
+
 int main(void)
 {
     test_builtin_figures();
@@ -700,5 +760,6 @@ int main(void)
     test_bad_input();
     test_dt();
     test_files_and_alloc();
+    test_from_samples();
     return CHECK_DONE();
 }

@@ -477,6 +477,15 @@ int lev_cycle_parse_csv(const char *text, const char *file, double dt_s,
 int lev_cycle_load(const char *path, double dt_s, lev_cycle *out,
                    lev_error *err);
 
+/* A cycle from n samples in arrays (time_s strictly increasing, any step;
+ * speed_mps; grade_rad or NULL), with the checks of the CSV reader and its
+ * resampling to dt_s, so that the same samples give the same cycle as a
+ * CSV file.  `name` names the cycle and the source in messages, which give
+ * the sample's 1-based number as the line. */
+int lev_cycle_from_samples(const char *name, size_t n, const double *time_s,
+                           const double *speed_mps, const double *grade_rad,
+                           double dt_s, lev_cycle *out, lev_error *err);
+
 /* Allocates an empty cycle of n samples (speeds zero, grade NULL). */
 int lev_cycle_alloc(lev_cycle *c, size_t n, double dt_s, lev_error *err);
 
@@ -768,6 +777,26 @@ typedef struct lev_summary {
  * LEV_E_DEPLETED with the time in the message. */
 int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
             lev_step *steps_out, lev_summary *sum, lev_error *err);
+
+/* The summary as named numbers, in the order and units of the keys of
+ * `levsim run --json` (after its four strings levsim_version, vehicle,
+ * cycle, status): lev_summary_key(i) for i < lev_summary_key_count() (NULL
+ * outside), and lev_summary_values filling values[0 .. count) from a run's
+ * summary, vehicle, cycle and options (NAN where the JSON writes null).
+ * Errors: a NULL argument (LEV_E_INVALID), n below the count
+ * (LEV_E_RANGE). */
+int lev_summary_key_count(void);
+const char *lev_summary_key(int index);
+int lev_summary_values(const lev_summary *s, const lev_vehicle *v,
+                       const lev_cycle *c, const lev_run_options *o,
+                       double *values, int n);
+
+/* The members of lev_step: name (as in the struct), byte offset, and
+ * whether it is an unsigned int (flags) rather than a double, for index <
+ * lev_step_field_count(); LEV_E_INVALID outside. */
+int lev_step_field_count(void);
+int lev_step_field(int index, const char **name, size_t *offset,
+                   int *is_unsigned);
 
 /* Trace-band check on finished steps: for each step, is the achieved speed
  * inside [min - dv, max + dv] of the cycle over [t - dt_tol, t + dt_tol]?
