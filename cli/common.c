@@ -38,16 +38,9 @@ int cli_load_vehicle(const char *spec, char **sets, int nsets, lev_vehicle *v,
     memset(derived, 0, sizeof *derived);
     if (!spec)
         spec = "quadricycle";
-    if (!names_builtin(spec, lev_vehicle_preset_names(), 0) &&
-        (is_file(spec) || looks_like_path(spec))) {
-        static lev_vehicle base; /* 150 KB: not on the stack */
-        lev_vehicle_default(&base);
-        st = cli_note_input(spec, err);
-        if (!st)
-            st = lev_vehicle_load(spec, &base, v, derived, err);
-    } else {
-        st = lev_vehicle_preset(spec, v, err);
-    }
+    st = lev_vehicle_spec_is_file(spec) ? cli_note_input(spec, err) : LEV_OK;
+    if (!st)
+        st = lev_vehicle_open(spec, v, derived, err);
     if (st)
         return st;
     for (int i = 0; i < nsets; i++) {

@@ -161,18 +161,22 @@ int lev_abi_check(lev_abi caller, lev_error *err)
 {
     lev_abi lib = LEV_ABI_CALLER;
     static const char *const NAMES[] = {"lev_vehicle", "lev_model", "lev_state",
-                                        "lev_step", "lev_summary", "lev_cycle"};
-    const size_t mine[6] = {lib.vehicle, lib.model, lib.state, lib.step,
-                            lib.summary, lib.cycle};
-    const size_t theirs[6] = {caller.vehicle, caller.model, caller.state,
-                              caller.step, caller.summary, caller.cycle};
+                                        "lev_step", "lev_summary", "lev_cycle",
+                                        "lev_error", "lev_run_options",
+                                        "lev_key_info"};
+    const size_t mine[9] = {lib.vehicle, lib.model, lib.state, lib.step,
+                            lib.summary, lib.cycle, lib.error, lib.run_options,
+                            lib.key_info};
+    const size_t theirs[9] = {caller.vehicle, caller.model, caller.state,
+                              caller.step, caller.summary, caller.cycle,
+                              caller.error, caller.run_options, caller.key_info};
     if (caller.version != lib.version)
         return lev_fail(err, LEV_E_ABI, "", 0, "",
                         "the program was compiled against the headers of ABI "
                         "%u, this liblevsim %s is ABI %u: rebuild the program "
                         "against this library",
                         caller.version, LEVSIM_VERSION, lib.version);
-    for (int i = 0; i < 6; i++)
+    for (int i = 0; i < 9; i++)
         if (mine[i] != theirs[i])
             return lev_fail(err, LEV_E_ABI, "", 0, "",
                             "the program's %s has %zu bytes, this liblevsim "

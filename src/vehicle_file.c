@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define PI 3.14159265358979323846
 /* the same expressions as vehicle.c, so that a file giving the thesis values
@@ -2416,6 +2417,40 @@ int lev_vehicle_load(const char *path, const lev_vehicle *base,
     }
     st = lev_vehicle_parse(text, path, dirp, base, out, derived, err);
     free(text);
+    return st;
+}
+
+int lev_vehicle_spec_is_file(const char *spec)
+{
+    if (!spec)
+        return 0;
+    for (const char *const *n = lev_vehicle_preset_names(); *n; n++)
+        if (strcmp(*n, spec) == 0)
+            return 0; /* a preset, even beside a file of that name */
+    struct stat st;
+    return (stat(spec, &st) == 0 && S_ISREG(st.st_mode)) || strchr(spec, '/') ||
+           strchr(spec, '.');
+}
+
+int lev_vehicle_open(const char *spec, lev_vehicle *v,
+                     lev_vehicle_derived *derived, lev_error *err)
+{
+    lev_vehicle_derived local;
+    if (!derived)
+        derived = &local;
+    memset(derived, 0, sizeof *derived);
+    if (!v)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "lev_vehicle_open: no vehicle");
+    if (!spec)
+        spec = "quadricycle";
+    if (!lev_vehicle_spec_is_file(spec))
+        return lev_vehicle_preset(spec, v, err);
+    lev_vehicle *base = malloc(sizeof *base); /* 150 KB: not on the stack */
+    if (!base)
+        return lev_fail(err, LEV_E_NOMEM, spec, 0, "", "out of memory");
+    lev_vehicle_default(base);
+    int st = lev_vehicle_load(spec, base, v, derived, err);
+    free(base);
     return st;
 }
 

@@ -27,7 +27,8 @@ int main(void)
     lev_abi lib = lev_abi_library();
     CHECK(me.version == lib.version && me.vehicle == lib.vehicle && me.model == lib.model &&
           me.state == lib.state && me.step == lib.step && me.summary == lib.summary &&
-          me.cycle == lib.cycle);
+          me.cycle == lib.cycle && me.error == lib.error && me.run_options == lib.run_options &&
+          me.key_info == lib.key_info);
     CHECK_INT(lev_abi_check(me, &err), LEV_OK);
     CHECK(strcmp(lev_status_name(LEV_E_ABI), "ABI mismatch") == 0);
 

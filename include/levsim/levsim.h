@@ -315,19 +315,22 @@ int lev_road_load_from_abc(const lev_vehicle *v, double A_N, double B_Nspm,
 
 typedef struct lev_abi {
     unsigned version;
-    size_t vehicle, model, state, step, summary, cycle;
+    size_t vehicle, model, state, step, summary, cycle, error, run_options,
+        key_info;
 } lev_abi;
 
 #ifdef __cplusplus
 #define LEV_ABI_CALLER                                                       \
     (lev_abi{LEV_ABI_VERSION, sizeof(lev_vehicle), sizeof(lev_model),        \
              sizeof(lev_state), sizeof(lev_step), sizeof(lev_summary),       \
-             sizeof(lev_cycle)})
+             sizeof(lev_cycle), sizeof(lev_error), sizeof(lev_run_options),  \
+             sizeof(lev_key_info)})
 #else
 #define LEV_ABI_CALLER                                                       \
     ((lev_abi){LEV_ABI_VERSION, sizeof(lev_vehicle), sizeof(lev_model),      \
                sizeof(lev_state), sizeof(lev_step), sizeof(lev_summary),     \
-               sizeof(lev_cycle)})
+               sizeof(lev_cycle), sizeof(lev_error), sizeof(lev_run_options), \
+               sizeof(lev_key_info)})
 #endif
 
 /* LEV_OK when `caller` is this library's ABI, else LEV_E_ABI (err says
@@ -387,6 +390,18 @@ int lev_vehicle_parse(const char *text, const char *file, const char *dir,
 int lev_vehicle_load(const char *path, const lev_vehicle *base,
                      lev_vehicle *out, lev_vehicle_derived *derived,
                      lev_error *err);
+
+/* A vehicle by the name a user gives (--vehicle): a preset name (exact)
+ * is that preset, even beside a file of that name (write ./NAME for the
+ * file); anything else that names a regular file or looks like a path ('/'
+ * or '.') is a vehicle file read over the default vehicle (or the preset
+ * its `base` names); other names are refused as unknown presets.  NULL:
+ * the default.  derived may be NULL. */
+int lev_vehicle_open(const char *spec, lev_vehicle *v,
+                     lev_vehicle_derived *derived, lev_error *err);
+
+/* 1 when lev_vehicle_open reads `spec` as a file. */
+int lev_vehicle_spec_is_file(const char *spec);
 
 /* Applies one "section.key=value" override (the same keys as the file). */
 int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err);
