@@ -62,6 +62,11 @@ add_executable(levsim-cli ${LEVSIM_CLI_SOURCES})
 set_target_properties(levsim-cli PROPERTIES OUTPUT_NAME levsim)
 target_compile_options(levsim-cli PRIVATE ${LEVSIM_WARNINGS})
 target_link_libraries(levsim-cli PRIVATE levsim)
+# levsim fleet starts python/levsim/fleet.py: from the build tree, with the
+# source tree's package and this build's shared library
+target_compile_definitions(levsim-cli PRIVATE
+  LEVSIM_PYTHON_DIR="${CMAKE_CURRENT_SOURCE_DIR}/python"
+  LEVSIM_BUILD_LIBRARY="$<TARGET_FILE:levsim_shared>")
 
 add_executable(levsim-bench bench/bench.c)
 target_compile_options(levsim-bench PRIVATE ${LEVSIM_WARNINGS})

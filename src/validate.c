@@ -181,6 +181,33 @@ int lev_trip_load(const char *path, const lev_log_mapping *mapping,
     return rc;
 }
 
+int lev_trip_cycle_load(const char *log_path, const char *mapping_path,
+                        lev_cycle *out, lev_error *err)
+{
+    if (out)
+        memset(out, 0, sizeof *out);
+    if (!log_path || !out)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_trip_cycle_load: a log path and a cycle are needed");
+    lev_log_mapping m;
+    lev_log_mapping_init(&m);
+    int rc = mapping_path ? lev_log_mapping_load(mapping_path, &m, err) : LEV_OK;
+    if (rc)
+        return rc;
+    lev_trip *t = malloc(sizeof *t);
+    if (!t)
+        return lev_fail(err, LEV_E_NOMEM, log_path, 0, "", "out of memory");
+    rc = lev_trip_load(log_path, &m, NULL, t, err);
+    if (!rc) {
+        *out = t->cycle; /* the trip's arrays move to the caller */
+        memset(&t->cycle, 0, sizeof t->cycle);
+        snprintf(out->name, sizeof out->name, "%s", t->name);
+    }
+    lev_trip_free(t);
+    free(t);
+    return rc;
+}
+
 /* ------------------------------------------------------------------ */
 /* Validation                                                           */
 /* ------------------------------------------------------------------ */

@@ -2420,6 +2420,11 @@ int lev_vehicle_load(const char *path, const lev_vehicle *base,
     return st;
 }
 
+const char *lev_vehicle_name(const lev_vehicle *v)
+{
+    return v ? v->name : "";
+}
+
 int lev_vehicle_spec_is_file(const char *spec)
 {
     if (!spec)

@@ -34,3 +34,11 @@ if(TARGET test_filter)
     message(STATUS "GSL not found: test_filter skips its comparisons with GSL")
   endif()
 endif()
+
+# The Python package's tests (tests/python.sh; skipped without Python 3
+# with cffi, numpy and pytest, or under the sanitizers).
+add_test(NAME python
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/python.sh $<TARGET_FILE:levsim-cli>
+                 $<TARGET_FILE:levsim_shared> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(python PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)

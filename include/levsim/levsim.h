@@ -457,6 +457,9 @@ int lev_vehicle_key(int index, lev_key_info *info);
  * always NUL-terminated). Returns the length it needed (like snprintf). */
 size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size);
 
+/* The vehicle's name (vehicle.name); "" for NULL. */
+const char *lev_vehicle_name(const lev_vehicle *v);
+
 /* ------------------------------------------------------------------ */
 /* Drive cycles                                                         */
 /* ------------------------------------------------------------------ */

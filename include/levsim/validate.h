@@ -96,6 +96,14 @@ int lev_trip_load(const char *path, const lev_log_mapping *mapping,
 /* Releases the arrays and zeroes the struct; safe on a zeroed struct. */
 void lev_trip_free(lev_trip *t);
 
+/* The speed profile of a logged trip as a cycle (lev_trip_load with the
+ * default trip options: filtered speed, grade from the altitude, a mapped
+ * ambient and aux): the log at log_path read with the mapping file at
+ * mapping_path (NULL: the columns' own names).  The caller frees with
+ * lev_cycle_free. */
+int lev_trip_cycle_load(const char *log_path, const char *mapping_path,
+                        lev_cycle *out, lev_error *err);
+
 /* ------------------------------------------------------------------ */
 /* Validation of one trip                                               */
 /* ------------------------------------------------------------------ */

@@ -1,0 +1,476 @@
+"""levsim: energy, state of charge and range of light electric vehicles.
+
+A thin layer over liblevsim (the C library): every number comes from it.
+
+    import levsim
+    r = levsim.run(vehicle="quadricycle", cycle="ECE15", soc0=1.0,
+                   set={"aux.power_W": 130})
+    r.summary["battery_Wh_per_km"]     # the keys of `levsim run --json`
+    r.steps["soc"]                     # numpy structured array, SI units
+    r.steps_df()                       # a pandas DataFrame (with pandas)
+
+    v = levsim.Vehicle("changchun")    # a preset, a vehicle file or a dict
+    v.get("vehicle.road_A_N"); v.set("aux.power_W", 300); v.keys()
+    c = levsim.Cycle(time_s=t, speed_kmh=v_kmh)   # or "WLTC_CLASS3B", a CSV
+    s = levsim.Stepper(v, soc0=0.9); s.step(12.0, dt=1.0)
+
+Errors raise levsim.Error subclasses with the library's status and message
+(file, line and key).  docs/python.md has the whole API.
+"""
+import math
+import os
+
+import numpy as np
+
+from ._lib import ABI, LIBRARY_PATH, abi_problems, ffi, lib
+
+__all__ = [
+    "Error", "InvalidValue", "ParseError", "FileError", "OutOfMemory",
+    "UnknownName", "Depleted", "OutOfRange", "AbiMismatch",
+    "Vehicle", "Cycle", "Result", "Stepper", "run", "presets", "cycles",
+    "version", "STEP_DTYPE", "SUMMARY_KEYS",
+]
+
+# ---- errors ---------------------------------------------------------------
+
+
+class Error(Exception):
+    """A status the library returned: .status, .status_name, .message (as
+    the library wrote it: "file:line: key: text"), .file, .line, .field."""
+
+    def __init__(self, status, message, file="", line=0, field=""):
+        super().__init__(message)
+        self.status = status
+        self.status_name = ffi.string(lib.lev_status_name(status)).decode()
+        self.message = message
+        self.file = file
+        self.line = line
+        self.field = field
+
+
+class InvalidValue(Error):
+    """LEV_E_INVALID: a parameter or input value that is not acceptable."""
+
+
+class ParseError(Error):
+    """LEV_E_PARSE: a file or text that could not be read as its format."""
+
+
+class FileError(Error):
+    """LEV_E_IO: a file that could not be opened, read or written."""
+
+
+class OutOfMemory(Error):
+    """LEV_E_NOMEM."""
+
+
+class UnknownName(Error):
+    """LEV_E_UNKNOWN: a key, preset or cycle that does not exist."""
+
+
+class Depleted(Error):
+    """LEV_E_DEPLETED: the battery reached its floor."""
+
+
+class OutOfRange(Error):
+    """LEV_E_RANGE: a value outside what a table or limit allows."""
+
+
+class AbiMismatch(Error):
+    """LEV_E_ABI: this package and the library disagree on a struct."""
+
+
+_BY_STATUS = {1: InvalidValue, 2: ParseError, 3: FileError, 4: OutOfMemory,
+              5: UnknownName, 6: Depleted, 7: OutOfRange, 8: AbiMismatch}
+
+
+def _text(cstr):
+    return ffi.string(cstr).decode("utf-8", "replace")
+
+
+def _raise(status, err=None, fallback=""):
+    if err is not None and err.message[0] != b"\0":
+        msg = _text(err.message)
+        file, line, field = _text(err.file), err.line, _text(err.field)
+    else:
+        msg = fallback or _text(lib.lev_status_name(status))
+        file, line, field = "", 0, ""
+    raise _BY_STATUS.get(status, Error)(status, msg, file, line, field)
+
+
+def _check(status, err=None, fallback=""):
+    if status:
+        _raise(status, err, fallback)
+
+
+def _err():
+    return ffi.new("lev_error *")
+
+
+def _enc(s):
+    return os.fsencode(s) if isinstance(s, os.PathLike) else str(s).encode()
+
+
+_problems = abi_problems()
+if _problems:
+    raise AbiMismatch(8, "levsim: the Python package and %s disagree: %s"
+                      % (LIBRARY_PATH, "; ".join(_problems)))
+
+
+def version():
+    """The library's version (lev_version)."""
+    return _text(lib.lev_version())
+
+
+def _names(array):
+    out, i = [], 0
+    while array[i] != ffi.NULL:
+        out.append(_text(array[i]))
+        i += 1
+    return out
+
+
+def presets():
+    """The preset vehicles' names."""
+    return _names(lib.lev_vehicle_preset_names())
+
+
+def cycles():
+    """The built-in cycles: {name: description}."""
+    return {n: _text(lib.lev_cycle_builtin_describe(n.encode()))
+            for n in _names(lib.lev_cycle_builtin_names())}
+
+
+# ---- the step record and the summary, from the library's tables ---------------
+
+def _step_dtype():
+    names, formats, offsets = [], [], []
+    name = ffi.new("const char **")
+    off = ffi.new("size_t *")
+    uns = ffi.new("int *")
+    for i in range(lib.lev_step_field_count()):
+        _check(lib.lev_step_field(i, name, off, uns))
+        names.append(_text(name[0]))
+        formats.append("<u4" if uns[0] else "<f8")
+        offsets.append(off[0])
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                     "itemsize": ABI.step})
+
+
+STEP_DTYPE = _step_dtype()
+SUMMARY_KEYS = tuple(_text(lib.lev_summary_key(i))
+                     for i in range(lib.lev_summary_key_count()))
+
+# ---- vehicles ---------------------------------------------------------------
+
+_KINDS = ("number", "integer", "string", "table", "map")
+
+
+class Vehicle:
+    """A vehicle: Vehicle("changchun") (a preset), Vehicle("car.toml") (a
+    vehicle file, over the default or the preset its `base` names),
+    Vehicle({"base": "twizy", "aux.power_W": 300}) (keys over a preset), or
+    a copy of another Vehicle.  `set` applies overrides as --set does."""
+
+    def __init__(self, spec="quadricycle", set=None):
+        self._buf = ffi.new("char[]", ABI.vehicle)
+        self._v = ffi.cast("lev_vehicle *", self._buf)
+        err = _err()
+        overrides = {}
+        if isinstance(spec, Vehicle):
+            ffi.memmove(self._buf, spec._buf, ABI.vehicle)
+        elif isinstance(spec, dict):
+            overrides = dict(spec)
+            base = overrides.pop("base", "quadricycle")
+            _check(lib.lev_vehicle_preset_abi(_enc(base), self._v, err, ABI), err)
+        elif spec is None or isinstance(spec, (str, os.PathLike)):
+            _check(lib.lev_vehicle_open(ffi.NULL if spec is None else _enc(spec),
+                                        self._v, ffi.NULL, err), err)
+        else:
+            raise TypeError("Vehicle(): a preset name, a file path, a dict or "
+                            "a Vehicle, not %r" % type(spec).__name__)
+        overrides.update(set or {})
+        for key, value in overrides.items():
+            self.set(key, value)
+
+    @property
+    def name(self):
+        return _text(lib.lev_vehicle_name(self._v))
+
+    def copy(self):
+        return Vehicle(self)
+
+    def get(self, key):
+        """The number `key` ("section.key") in the key's unit."""
+        out = ffi.new("double *")
+        err = _err()
+        _check(lib.lev_vehicle_get(self._v, key.encode(), out, err), err)
+        return out[0]
+
+    def set(self, key, value):
+        """Sets `key` as --set KEY=VALUE does: a number directly, a string or
+        a list through the vehicle-file syntax.  The vehicle is unchanged
+        when the value is refused."""
+        err = _err()
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            _check(lib.lev_vehicle_set_number(self._v, key.encode(),
+                                              float(value), err), err)
+            return self
+        if isinstance(value, str):
+            text = '%s="%s"' % (key, value.replace("\\", "\\\\").replace('"', '\\"'))
+        elif isinstance(value, (list, tuple, np.ndarray)):
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim == 1:
+                text = "%s=[%s]" % (key, ", ".join(repr(float(x)) for x in arr))
+            else:
+                text = "%s=[%s]" % (key, ", ".join(
+                    "[%s]" % ", ".join(repr(float(x)) for x in row) for row in arr))
+        else:
+            raise TypeError("Vehicle.set(%r): a number, a string or a list, not %r"
+                            % (key, type(value).__name__))
+        _check(lib.lev_vehicle_set(self._v, text.encode(), err), err)
+        return self
+
+    def keys(self):
+        """Every key: a list of dicts (name, kind, unit, range, lo, hi,
+        value for the numbers the vehicle holds, input for a key from which
+        a value is derived)."""
+        info = ffi.new("lev_key_info *")
+        out = []
+        for i in range(lib.lev_vehicle_key_count()):
+            _check(lib.lev_vehicle_key(i, info))
+            d = {"name": _text(info.name), "kind": _KINDS[info.kind],
+                 "unit": _text(info.unit), "range": _text(info.range),
+                 "lo": info.lo, "hi": info.hi, "value": None,
+                 "input": bool(info.flags & 2)}
+            if info.flags & 1:
+                d["value"] = self.get(d["name"])
+            out.append(d)
+        return out
+
+    def to_toml(self):
+        """The whole vehicle as a vehicle file (levsim vehicle)."""
+        need = lib.lev_vehicle_format(self._v, ffi.NULL, 0) + 1
+        buf = ffi.new("char[]", need)
+        lib.lev_vehicle_format(self._v, buf, need)
+        return _text(buf)
+
+    def _model(self):
+        buf = ffi.new("char[]", ABI.model)
+        err = _err()
+        _check(lib.lev_model_init_abi(ffi.cast("lev_model *", buf), self._v,
+                                      err, ABI), err)
+        return buf
+
+    def __repr__(self):
+        return "levsim.Vehicle(%r)" % self.name
+
+
+# ---- cycles -----------------------------------------------------------------
+
+
+class Cycle:
+    """A drive cycle at a fixed step dt (s):
+    Cycle("WLTC_CLASS3B") (built-in, case-insensitive, with aliases),
+    Cycle("trip.csv") (a CSV cycle: time_s, speed_kmh or speed_mps,
+    optionally a grade or elevation), Cycle(time_s=t, speed_kmh=v) or
+    speed_mps=, optionally grade_rad= (arrays, any time step, resampled as
+    a CSV is), or Cycle.from_log("log.csv", mapping="x.map") (a logged
+    trip's filtered speed and grade)."""
+
+    def __init__(self, spec=None, dt=1.0, time_s=None, speed_kmh=None,
+                 speed_mps=None, grade_rad=None, name=None):
+        self._c = ffi.new("lev_cycle *")
+        err = _err()
+        if spec is not None and (time_s is not None or speed_kmh is not None
+                                 or speed_mps is not None):
+            raise TypeError("Cycle(): a name or path, or arrays, not both")
+        if spec is not None:
+            s = os.fspath(spec)
+            if os.path.isfile(s) or "/" in s or s.lower().endswith(".csv"):
+                _check(lib.lev_cycle_load(_enc(s), float(dt), self._c, err), err)
+            else:
+                _check(lib.lev_cycle_builtin(s.encode(), float(dt), self._c, err), err)
+        else:
+            if time_s is None or (speed_kmh is None) == (speed_mps is None):
+                raise TypeError("Cycle(): time_s and one of speed_kmh, speed_mps")
+            t = np.ascontiguousarray(time_s, dtype=float)
+            v = (np.ascontiguousarray(speed_mps, dtype=float) if speed_mps is not None
+                 else np.ascontiguousarray(speed_kmh, dtype=float) / 3.6)
+            if t.ndim != 1 or v.shape != t.shape:
+                raise ValueError("Cycle(): time and speed must be 1-D arrays "
+                                 "of one length (%s, %s)" % (t.shape, v.shape))
+            g = None
+            if grade_rad is not None:
+                g = np.ascontiguousarray(grade_rad, dtype=float)
+                if g.shape != t.shape:
+                    raise ValueError("Cycle(): grade_rad must have the length "
+                                     "of time_s")
+            _check(lib.lev_cycle_from_samples(
+                (name or "arrays").encode(), t.size,
+                ffi.from_buffer("double[]", t), ffi.from_buffer("double[]", v),
+                ffi.NULL if g is None else ffi.from_buffer("double[]", g),
+                float(dt), self._c, err), err)
+
+    @classmethod
+    def from_log(cls, log, mapping=None):
+        """The speed profile (filtered) and grade of a logged trip, read
+        with a mapping file (docs/logs.md)."""
+        c = cls.__new__(cls)
+        c._c = ffi.new("lev_cycle *")
+        err = _err()
+        _check(lib.lev_trip_cycle_load(_enc(log), ffi.NULL if mapping is None
+                                       else _enc(mapping), c._c, err), err)
+        return c
+
+    def __del__(self):
+        c = getattr(self, "_c", None)
+        if c is not None:
+            lib.lev_cycle_free(c)
+
+    @property
+    def name(self):
+        return _text(self._c.name)
+
+    @property
+    def dt_s(self):
+        return self._c.dt_s
+
+    def __len__(self):
+        return self._c.n
+
+    @property
+    def time_s(self):
+        return np.arange(self._c.n) * self._c.dt_s
+
+    @property
+    def speed_mps(self):
+        return np.frombuffer(ffi.buffer(self._c.speed_mps, 8 * self._c.n),
+                             dtype=float).copy()
+
+    @property
+    def grade_rad(self):
+        if self._c.grade_rad == ffi.NULL:
+            return None
+        return np.frombuffer(ffi.buffer(self._c.grade_rad, 8 * self._c.n),
+                             dtype=float).copy()
+
+    @property
+    def distance_m(self):
+        return lib.lev_cycle_distance_m(self._c)
+
+    def __repr__(self):
+        return "levsim.Cycle(%r, %d samples at %g s)" % (self.name, len(self), self.dt_s)
+
+
+# ---- a run --------------------------------------------------------------------
+
+
+class Result:
+    """A run: .summary (dict, the keys and units of `levsim run --json`,
+    None where it writes null), .steps (numpy structured array of every
+    step, SI units, names as in lev_step; None when steps=False),
+    .status ("ok" or "depleted")."""
+
+    def __init__(self, summary, steps, status):
+        self.summary = summary
+        self.steps = steps
+        self.status = status
+
+    def steps_df(self):
+        """The steps as a pandas DataFrame (needs pandas)."""
+        import pandas as pd
+        if self.steps is None:
+            raise ValueError("run with steps=True to have the steps")
+        return pd.DataFrame({n: self.steps[n] for n in self.steps.dtype.names})
+
+    def __repr__(self):
+        s = self.summary
+        return ("levsim.Result(%s on %s: %.3f km, %.2f Wh/km, SOC %.4f -> %.4f)"
+                % (s["vehicle"], s["cycle"], s["distance_km"],
+                   s["battery_Wh_per_km"] or float("nan"), s["soc0"], s["final_soc"]))
+
+
+def _options(soc0, stop_on_depletion, battery_temp0_C):
+    o = ffi.new("lev_run_options *")
+    lib.lev_run_options_default(o)
+    o.soc0 = float(soc0)
+    o.stop_on_depletion = 1 if stop_on_depletion else 0
+    if battery_temp0_C is not None:
+        o.battery_temp0_C = float(battery_temp0_C)
+    return o
+
+
+def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
+        steps=True, stop_on_depletion=True, battery_temp0_C=None):
+    """Runs `vehicle` (a Vehicle, preset name, file or dict) on `cycle` (a
+    Cycle, built-in name or CSV path) from SOC soc0, with --set overrides
+    `set` ({key: value}), at step dt (for a cycle given by name).  A run
+    that depletes the battery returns with status "depleted" (the steps up
+    to there); any other failure raises levsim.Error."""
+    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    c = cycle if isinstance(cycle, Cycle) else Cycle(cycle, dt=dt)
+    model = v._model()
+    o = _options(soc0, stop_on_depletion, battery_temp0_C)
+    arr = np.zeros(len(c), dtype=STEP_DTYPE) if steps else None
+    sumbuf = ffi.new("char[]", ABI.summary)
+    err = _err()
+    st = lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
+                     ffi.cast("lev_step *", ffi.from_buffer(arr)) if steps else ffi.NULL,
+                     ffi.cast("lev_summary *", sumbuf), err)
+    if st not in (0, 6):
+        _raise(st, err)
+    n = lib.lev_summary_key_count()
+    vals = ffi.new("double[]", n)
+    _check(lib.lev_summary_values(ffi.cast("lev_summary *", sumbuf), v._v,
+                                  c._c, o, vals, n))
+    status = "depleted" if st == 6 else "ok"
+    summary = {"levsim_version": version(), "vehicle": v.name, "cycle": c.name,
+               "status": status}
+    for i, key in enumerate(SUMMARY_KEYS):
+        x = vals[i]
+        summary[key] = x if math.isfinite(x) else None
+    if steps:
+        arr = arr[: int(summary["steps"])]
+    return Result(summary, arr, status)
+
+
+# ---- real time ------------------------------------------------------------------
+
+
+class Stepper:
+    """The model one step at a time (lev_step_advance: no allocation, a
+    fixed-size state): s = Stepper(vehicle, soc0=1.0); s.step(v_target_mps,
+    dt=1.0, grade=0.0) returns the step as a dict (the fields of
+    STEP_DTYPE); s.soc is the SOC after the last step.  Raises Depleted once
+    the battery is at its floor (the step is still in .last)."""
+
+    def __init__(self, vehicle="quadricycle", soc0=1.0, set=None):
+        self.vehicle = vehicle if isinstance(vehicle, Vehicle) and not set \
+            else Vehicle(vehicle, set=set)
+        self._model = self.vehicle._model()
+        self._state = ffi.new("char[]", ABI.state)
+        st = lib.lev_state_init_abi(ffi.cast("lev_model *", self._model),
+                                    ffi.cast("lev_state *", self._state),
+                                    float(soc0), ABI)
+        _check(st, None, "initial SOC %r is not within 0 .. 1" % (soc0,))
+        self._out = np.zeros(1, dtype=STEP_DTYPE)
+        self._outp = ffi.cast("lev_step *", ffi.from_buffer(self._out))
+        self.soc = float(soc0)
+        self.last = None
+
+    def step(self, v_target_mps, dt=1.0, grade=0.0):
+        st = lib.lev_step_advance(ffi.cast("lev_model *", self._model),
+                                  ffi.cast("lev_state *", self._state),
+                                  float(v_target_mps), float(grade), float(dt),
+                                  self._outp)
+        rec = self._out[0]
+        self.last = {n: rec[n].item() for n in STEP_DTYPE.names}
+        if st == 0 or st == 6:
+            self.soc = self.last["soc"]
+        if st:
+            _check(st, None, "step refused: speed %r m/s, grade %r rad, dt %r s "
+                   "(a non-finite or negative speed, a slope beyond the model's, "
+                   "a step that is not > 0)" % (v_target_mps, grade, dt)
+                   if st != 6 else "the battery is at its floor")
+        return self.last

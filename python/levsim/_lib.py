@@ -1,0 +1,166 @@
+"""The C library through cffi (ABI mode: no compiler needed).
+
+Only small, stable structs are declared here (lev_error, lev_cycle,
+lev_run_options, lev_key_info, lev_abi); the vehicle, the model, the state,
+the step and the summary stay opaque and are allocated with the sizes the
+library reports (lev_abi_library), which the library checks again in every
+*_abi call.  At import the declared structs' sizes are compared with the
+library's: a mismatch is an AbiMismatch, never a silent misread.
+
+The library is looked for in this order: $LEVSIM_LIBRARY; a copy installed
+with the package (levsim/_native/); the build tree of a source checkout
+(build/ beside python/); the system's library path (liblevsim.so.0).
+"""
+import os
+import pathlib
+
+import cffi
+
+CDEF = r"""
+typedef struct lev_error {
+    char file[256];
+    int line;
+    char field[96];
+    char message[1024];
+} lev_error;
+typedef struct lev_abi {
+    unsigned version;
+    size_t vehicle, model, state, step, summary, cycle, error, run_options,
+        key_info;
+} lev_abi;
+typedef struct lev_cycle {
+    char name[64];
+    double dt_s;
+    size_t n;
+    double *speed_mps;
+    double *grade_rad;
+    double *ambient_C;
+    double *aux_W;
+} lev_cycle;
+typedef struct lev_run_options {
+    double soc0;
+    double band_speed_mps;
+    double band_time_s;
+    int stop_on_depletion;
+    double battery_temp0_C;
+} lev_run_options;
+typedef struct lev_key_info {
+    char name[64];
+    int kind;
+    unsigned flags;
+    char unit[24];
+    char range[64];
+    double lo, hi;
+    int lo_open, hi_open;
+} lev_key_info;
+typedef struct lev_vehicle lev_vehicle;
+typedef struct lev_vehicle_derived lev_vehicle_derived;
+typedef struct lev_model lev_model;
+typedef struct lev_state lev_state;
+typedef struct lev_step lev_step;
+typedef struct lev_summary lev_summary;
+
+const char *lev_version(void);
+const char *lev_status_name(int status);
+lev_abi lev_abi_library(void);
+int lev_abi_check(lev_abi caller, lev_error *err);
+
+const char *const *lev_vehicle_preset_names(void);
+int lev_vehicle_open(const char *spec, lev_vehicle *v,
+                     lev_vehicle_derived *derived, lev_error *err);
+int lev_vehicle_preset_abi(const char *name, lev_vehicle *v, lev_error *err,
+                           lev_abi caller);
+int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err);
+int lev_vehicle_set_number(lev_vehicle *v, const char *key, double value,
+                           lev_error *err);
+int lev_vehicle_get(const lev_vehicle *v, const char *key, double *value,
+                    lev_error *err);
+int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err);
+size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size);
+const char *lev_vehicle_name(const lev_vehicle *v);
+int lev_vehicle_key_count(void);
+int lev_vehicle_key(int index, lev_key_info *info);
+
+const char *const *lev_cycle_builtin_names(void);
+const char *lev_cycle_builtin_describe(const char *name);
+int lev_cycle_builtin(const char *name, double dt_s, lev_cycle *out,
+                      lev_error *err);
+int lev_cycle_load(const char *path, double dt_s, lev_cycle *out,
+                   lev_error *err);
+int lev_cycle_from_samples(const char *name, size_t n, const double *time_s,
+                           const double *speed_mps, const double *grade_rad,
+                           double dt_s, lev_cycle *out, lev_error *err);
+int lev_trip_cycle_load(const char *log_path, const char *mapping_path,
+                        lev_cycle *out, lev_error *err);
+void lev_cycle_free(lev_cycle *c);
+double lev_cycle_distance_m(const lev_cycle *c);
+
+int lev_model_init_abi(lev_model *m, const lev_vehicle *v, lev_error *err,
+                       lev_abi caller);
+int lev_state_init_abi(const lev_model *m, lev_state *s, double soc0,
+                       lev_abi caller);
+int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
+                     double grade_rad, double dt_s, lev_step *out);
+void lev_run_options_default(lev_run_options *o);
+int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
+            lev_step *steps_out, lev_summary *sum, lev_error *err);
+
+int lev_summary_key_count(void);
+const char *lev_summary_key(int index);
+int lev_summary_values(const lev_summary *s, const lev_vehicle *v,
+                       const lev_cycle *c, const lev_run_options *o,
+                       double *values, int n);
+int lev_step_field_count(void);
+int lev_step_field(int index, const char **name, size_t *offset,
+                   int *is_unsigned);
+"""
+
+ffi = cffi.FFI()
+ffi.cdef(CDEF)
+
+
+def _candidates():
+    env = os.environ.get("LEVSIM_LIBRARY")
+    if env:
+        yield env
+        return
+    here = pathlib.Path(__file__).resolve().parent
+    native = here / "_native" / "liblevsim.so.0"
+    if native.exists():
+        yield str(native)
+    tree = here.parent.parent / "build" / "liblevsim.so.0"
+    if tree.exists():
+        yield str(tree)
+    yield "liblevsim.so.0"
+
+
+def _open():
+    errors = []
+    for path in _candidates():
+        try:
+            return ffi.dlopen(path), path
+        except OSError as e:  # try the next place
+            errors.append("%s: %s" % (path, e))
+    raise ImportError("levsim: cannot load liblevsim.so.0 (set LEVSIM_LIBRARY "
+                      "to its path, or install the library): " + "; ".join(errors))
+
+
+lib, LIBRARY_PATH = _open()
+ABI = lib.lev_abi_library()
+
+ABI_VERSION = 1
+_DECLARED = {"error": "lev_error", "cycle": "lev_cycle",
+             "run_options": "lev_run_options", "key_info": "lev_key_info"}
+
+
+def abi_problems():
+    """What differs between this package's declarations and the library."""
+    out = []
+    if ABI.version != ABI_VERSION:
+        out.append("the library is ABI %d, this package ABI %d"
+                   % (ABI.version, ABI_VERSION))
+    for field, ctype in _DECLARED.items():
+        if getattr(ABI, field) != ffi.sizeof(ctype):
+            out.append("%s: %d bytes in the library, %d here"
+                       % (ctype, getattr(ABI, field), ffi.sizeof(ctype)))
+    return out

@@ -1,0 +1,184 @@
+"""The Python package against the command line and the library: the same
+summary as `levsim run --json` on every built-in cycle for every preset,
+arrays equal to CSV files, stepping equal to a whole run, every error path
+raising with the library's message."""
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import levsim
+from conftest import LEVSIM_CLI, REPO
+
+LOGS = REPO / "data" / "logs"
+
+
+def cli_json(tmp_path, *args):
+    out = tmp_path / "s.json"
+    subprocess.run([LEVSIM_CLI, "run", "--quiet", "--json", str(out)] + list(args),
+                   check=True, stdout=subprocess.DEVNULL)
+    return json.loads(out.read_text())
+
+
+def same_as_json(summary, js):
+    """Every key of the JSON, with the value it prints (%.10g, null)."""
+    assert list(summary) == list(js)
+    for k, want in js.items():
+        got = summary[k]
+        if isinstance(want, str) or want is None:
+            assert got == want, k
+        else:
+            assert got is not None and float("%.10g" % got) == want, (k, got, want)
+
+
+@pytest.mark.parametrize("preset", levsim.presets())
+def test_run_equals_cli_on_every_cycle(preset, tmp_path):
+    for cycle in levsim.cycles():
+        r = levsim.run(vehicle=preset, cycle=cycle)
+        same_as_json(r.summary, cli_json(tmp_path, "--vehicle", preset, "--cycle", cycle))
+        assert len(r.steps) == r.summary["steps"]
+
+
+def test_overrides_soc0_dt_and_depletion(tmp_path):
+    r = levsim.run("quadricycle", "ECE15", soc0=0.8, set={"aux.power_W": 130}, dt=0.5)
+    same_as_json(r.summary, cli_json(tmp_path, "--cycle", "ECE15", "--soc0", "0.8",
+                                     "--set", "aux.power_W=130", "--dt", "0.5"))
+    # depleted: a status, not an exception, with the steps up to there
+    d = levsim.run("quadricycle", "WLTC_CLASS1", soc0=0.02)
+    assert d.status == "depleted" and d.summary["status"] == "depleted"
+    assert d.summary["depleted"] == 1 and len(d.steps) < 1611
+    js = cli_json_allow_fail(tmp_path, "--cycle", "WLTC_CLASS1", "--soc0", "0.02")
+    same_as_json(d.summary, js)
+
+
+def cli_json_allow_fail(tmp_path, *args):
+    out = tmp_path / "d.json"
+    subprocess.run([LEVSIM_CLI, "run", "--quiet", "--json", str(out)] + list(args),
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return json.loads(out.read_text())
+
+
+def test_steps_array_and_frame():
+    r = levsim.run("twizy", "ECE15")
+    s = r.steps
+    assert s.dtype == levsim.STEP_DTYPE and s.dtype.itemsize > 300
+    assert s["soc"][0] <= 1.0 and np.all(np.diff(s["time_s"]) > 0)
+    # the summary's energy is the integral of the steps' battery power
+    e_kwh = float(np.sum(s["p_battery_W"][1:]) * 1.0 / 3.6e6)
+    assert math.isclose(e_kwh, r.summary["battery_energy_kWh"], rel_tol=1e-9)
+    assert r.summary["final_soc"] == s["soc"][-1]
+    df = r.steps_df()
+    assert list(df.columns) == list(levsim.STEP_DTYPE.names) and len(df) == len(s)
+    assert levsim.run("twizy", "ECE15", steps=False).steps is None
+
+
+def test_array_cycle_equals_csv(tmp_path):
+    t = np.cumsum(np.r_[0.0, 0.5 + np.abs(np.sin(np.arange(120)))])  # irregular
+    v = 30.0 * np.abs(np.sin(t / 20.0))
+    g = 0.03 * np.sin(t / 15.0)
+    p = tmp_path / "c.csv"
+    with open(p, "w") as f:
+        f.write("time_s,speed_kmh,grade_rad\n")
+        for a, b, c in zip(t, v, g):
+            f.write("%r,%r,%r\n" % (a, b, c))
+    a = levsim.Cycle(time_s=t, speed_kmh=v, grade_rad=g)
+    b = levsim.Cycle(p)
+    assert len(a) == len(b) and np.array_equal(a.speed_mps, b.speed_mps)
+    assert np.array_equal(a.grade_rad, b.grade_rad)
+    ra, rb = levsim.run("twizy", a), levsim.run("twizy", b)
+    assert ra.steps.tobytes() == rb.steps.tobytes()
+    # and the CLI on the file
+    js = cli_json(tmp_path, "--vehicle", "twizy", "--cycle", str(p))
+    rb.summary["cycle"] = js["cycle"]
+    same_as_json(rb.summary, js)
+    # speed in m/s gives the same cycle
+    m = levsim.Cycle(time_s=t, speed_mps=v / 3.6, grade_rad=g)
+    assert np.array_equal(m.speed_mps, a.speed_mps)
+
+
+def test_stepper_equals_run():
+    c = levsim.Cycle("WMTC_PART1")
+    r = levsim.run("changchun", c, soc0=0.9)
+    s = levsim.Stepper("changchun", soc0=0.9)
+    speed = c.speed_mps
+    for k in range(len(c)):
+        step = s.step(speed[k], dt=1.0)
+    assert s.soc == r.steps["soc"][-1]
+    assert step["p_battery_W"] == r.steps["p_battery_W"][-1]
+
+
+def test_vehicle_keys_get_set_and_toml(tmp_path):
+    v = levsim.Vehicle("changchun")
+    assert v.name == "changchun" and v.get("vehicle.road_A_N") == 193.4
+    keys = {k["name"]: k for k in v.keys()}
+    assert keys["vehicle.mass_kg"]["unit"] == "kg" and keys["vehicle.mass_kg"]["value"] == 1919
+    assert keys["vehicle.width_mm"]["input"] and keys["vehicle.width_mm"]["value"] is None
+    w = v.copy().set("aux.power_W", 300.0)
+    assert w.get("aux.power_W") == 300.0 and v.get("aux.power_W") == 430.0
+    w.set("brake.strategy", "axle_share")
+    p = tmp_path / "w.toml"
+    p.write_text(w.to_toml())
+    u = levsim.Vehicle(str(p))
+    assert u.to_toml() == w.to_toml()
+    assert levsim.run(u, "UDDS").summary == levsim.run(w, "UDDS").summary
+    d = levsim.Vehicle({"base": "twizy", "aux.power_W": 123})
+    assert d.name == "twizy" and d.get("aux.power_W") == 123
+
+
+def test_errors_carry_the_library_message(tmp_path):
+    with pytest.raises(levsim.UnknownName) as e:
+        levsim.Vehicle("no-such-car")
+    assert e.value.status == 5 and "presets: quadricycle" in e.value.message
+    with pytest.raises(levsim.UnknownName) as e:
+        levsim.Vehicle("twizy").set("vehicle.mass", 3)
+    assert "did you mean 'mass_kg'" in e.value.message and e.value.field == "vehicle.mass"
+    with pytest.raises(levsim.InvalidValue) as e:
+        levsim.Vehicle("twizy").set("vehicle.drag_coef", 5)
+    assert "vehicle.drag_coef" in e.value.message and "in [0, 3]" in e.value.message
+    v = levsim.Vehicle("twizy")
+    before = v.to_toml()
+    with pytest.raises(levsim.InvalidValue):
+        v.set("battery.soc_max", -1)
+    assert v.to_toml() == before  # unchanged when refused
+    with pytest.raises(levsim.InvalidValue):
+        v.get("vehicle.width_mm")
+    with pytest.raises(levsim.UnknownName):
+        levsim.Cycle("NO_SUCH_CYCLE")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,speed_kmh\n0,0\n1,10\n1,20\n")
+    with pytest.raises(levsim.InvalidValue) as e:
+        levsim.Cycle(bad)
+    assert e.value.line == 4 and str(bad) in e.value.message
+    with pytest.raises(levsim.FileError):
+        levsim.Cycle(tmp_path / "missing.csv")
+    with pytest.raises(levsim.InvalidValue) as e:
+        levsim.Cycle(time_s=[0, 1, 2], speed_kmh=[0, float("nan"), 0])
+    assert "sample 2" in e.value.message
+    with pytest.raises(levsim.InvalidValue):
+        levsim.run("twizy", "ECE15", soc0=1.5)
+    with pytest.raises(levsim.InvalidValue):
+        levsim.Stepper("twizy", soc0=float("nan"))
+    s = levsim.Stepper("twizy")
+    with pytest.raises(levsim.InvalidValue):
+        s.step(-1.0)
+    with pytest.raises(levsim.FileError):
+        levsim.Cycle.from_log(tmp_path / "no-log.csv")
+    with pytest.raises(TypeError):
+        levsim.Vehicle(3.5)
+    assert isinstance(e.value, levsim.Error)
+
+
+def test_log_cycle():
+    c = levsim.Cycle.from_log(LOGS / "twizy_T3_05_25_2021_1.csv", LOGS / "twizy.map")
+    assert len(c) == 961 and abs(c.distance_m - 13831.4) < 1.0
+    assert c.grade_rad is not None
+
+
+def test_abi_and_version():
+    from levsim import _lib
+    assert _lib.abi_problems() == []
+    assert levsim.version() == subprocess.run(
+        [LEVSIM_CLI, "--version"], capture_output=True, text=True).stdout.split()[1]
