@@ -56,23 +56,16 @@ static int write_table(const char *path, const lev_trip *trips,
     if (cli_out_open(&o, path))
         return -1;
     FILE *f = o.f;
-    fputs("trip,file,status,message,samples,duration_s,distance_km,soc0,"
-          "soc0_source,soc_meas_first,soc_meas_last,soc_sim_last,"
-          "soc_final_error_pts,dsoc_meas_pct,dsoc_sim_pct,dsoc_error_pct,"
-          "soc_rms_error_pts,soc_max_error_pts,soc_reg_intercept,"
-          "soc_reg_slope_per_h,soc_reg_r2,dsoc_reg_pct,soc_reg_rms_error_pts,"
-          "e_meas_kWh,e_sim_kWh,energy_error_pct,wh_per_km_meas,"
-          "wh_per_km_sim,charge_meas_Ah,charge_sim_Ah,current_rms_error_A,"
-          "current_mean_error_A,current_meas_rms_A,time_outside_band_s,"
-          "ambient_mean_C,battery_temp_end_C,climate_kWh,regen_kWh,"
-          "friction_brake_kWh,steps_regen_motor_limited,"
-          "steps_regen_charge_limited,steps_regen_decel_capped,"
-          "steps_regen_faded,e_meas_standstill_kWh,e_sim_standstill_kWh,"
-          "e_meas_accelerating_kWh,e_sim_accelerating_kWh,"
-          "e_meas_cruising_kWh,e_sim_cruising_kWh,e_meas_braking_kWh,"
-          "e_sim_braking_kWh\n",
-          f);
-    static const char *const SRC[] = {"auto", "log", "voltage", "given"};
+    int nk = lev_validation_key_count();
+    double vals[128];
+    if (nk > 128) {
+        cli_out_release(&o);
+        return -1;
+    }
+    fputs("trip,file,status,message", f);
+    for (int k = 0; k < nk; k++)
+        fprintf(f, ",%s", lev_validation_key(k));
+    fputc('\n', f);
     for (size_t i = 0; i < n; i++) {
         int st = load_st[i] ? load_st[i] : res[i].status;
         const char *name = load_st[i] ? paths[i] : trips[i].name;
@@ -85,48 +78,12 @@ static int write_table(const char *path, const lev_trip *trips,
             fputc('\n', f);
             continue;
         }
-        const lev_validation *v = &res[i].v;
-        fprintf(f, ",%zu", v->n);
-        csv_num(f, v->duration_s);
-        csv_num(f, v->distance_m / 1000.0);
-        csv_num(f, v->soc0);
-        fprintf(f, ",%s", SRC[v->soc0_source & 3]);
-        csv_num(f, v->soc_meas_first);
-        csv_num(f, v->soc_meas_last);
-        csv_num(f, v->soc_sim_last);
-        csv_num(f, 100.0 * v->soc_final_error);
-        csv_num(f, 100.0 * v->dsoc_meas);
-        csv_num(f, 100.0 * v->dsoc_sim);
-        csv_num(f, v->dsoc_error_pct);
-        csv_num(f, 100.0 * v->soc_rms_error);
-        csv_num(f, 100.0 * v->soc_max_error);
-        csv_num(f, v->soc_reg_intercept);
-        csv_num(f, 3600.0 * v->soc_reg_slope_per_s);
-        csv_num(f, v->soc_reg_r2);
-        csv_num(f, 100.0 * v->dsoc_reg);
-        csv_num(f, 100.0 * v->soc_reg_rms_error);
-        csv_num(f, v->e_meas_J / 3.6e6);
-        csv_num(f, v->e_sim_J / 3.6e6);
-        csv_num(f, v->energy_error_pct);
-        csv_num(f, v->wh_per_km_meas);
-        csv_num(f, v->wh_per_km_sim);
-        csv_num(f, v->charge_meas_Ah);
-        csv_num(f, v->charge_sim_Ah);
-        csv_num(f, v->current_rms_error_A);
-        csv_num(f, v->current_mean_error_A);
-        csv_num(f, v->current_meas_rms_A);
-        csv_num(f, v->run.time_outside_band_s);
-        csv_num(f, v->run.ambient_mean_C);
-        /* a pack temperature only where the model has one */
-        csv_num(f, thermal ? v->run.battery_temp_end_C : NAN);
-        csv_num(f, v->run.e_climate_J / 3.6e6);
-        csv_num(f, -v->run.e_motor_mech_neg_J / 3.6e6);
-        csv_num(f, v->run.loss_friction_J / 3.6e6);
-        fprintf(f, ",%zu,%zu,%zu,%zu", v->run.n_regen_motor, v->run.n_regen_charge,
-                v->run.n_regen_decel, v->run.n_regen_fade);
-        for (int k = 0; k < LEV_STATE_COUNT; k++) {
-            csv_num(f, v->has_power ? v->e_state_meas_J[k] / 3.6e6 : NAN);
-            csv_num(f, v->has_power ? v->e_state_sim_J[k] / 3.6e6 : NAN);
+        lev_validation_values(&res[i].v, thermal, vals, nk);
+        for (int k = 0; k < nk; k++) {
+            if (!strcmp(lev_validation_key(k), "soc0_source"))
+                fprintf(f, ",%s", lev_soc0_source_name(res[i].v.soc0_source));
+            else
+                csv_num(f, vals[k]);
         }
         fputc('\n', f);
     }

@@ -611,3 +611,169 @@ int lev_batch_fit_objective(void *ctx, const double *x, double *f,
         p->on_eval(p->on_eval_ctx, p->evals, p->best);
     return LEV_OK;
 }
+
+/* ---- flat entry points for bindings ---------------------------------------- */
+
+/* The trips of logs[0..n) with the mapping file, loaded in parallel. */
+static int load_logs(const char *const *logs, size_t n, const char *mapping,
+                     int nthreads, lev_trip **trips_out, int *status,
+                     lev_error *errs, lev_error *err)
+{
+    lev_log_mapping m;
+    lev_log_mapping_init(&m);
+    int rc = mapping ? lev_log_mapping_load(mapping, &m, err) : LEV_OK;
+    if (rc)
+        return rc;
+    lev_trip *trips = calloc(n ? n : 1, sizeof *trips);
+    if (!trips)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    lev_trip_options to;
+    lev_trip_options_default(&to);
+    lev_trips_load(logs, n, NULL, &m, &to, nthreads, trips, status, errs, NULL,
+                   NULL);
+    *trips_out = trips;
+    return LEV_OK;
+}
+
+static void free_trips(lev_trip *trips, size_t n)
+{
+    for (size_t i = 0; trips && i < n; i++)
+        lev_trip_free(&trips[i]);
+    free(trips);
+}
+
+static void validate_options(lev_calib_options *o, double soc0, int metric)
+{
+    lev_calib_options_default(o);
+    o->metric = metric;
+    if (!isnan(soc0)) {
+        o->validate.soc0_source = LEV_SOC0_GIVEN;
+        o->validate.soc0 = soc0;
+    }
+}
+
+int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                      const char *mapping, double soc0, int nthreads,
+                      double *values, int *status, lev_error *errs,
+                      lev_error *err)
+{
+    if (!v || (n && (!logs || !values || !status || !errs)))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_validate_logs: no vehicle, logs or outputs");
+    if (!isnan(soc0) && !(soc0 > 0.0 && soc0 <= 1.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "soc0",
+                        "must be in (0, 1], got %g", soc0);
+    int nk = lev_validation_key_count();
+    for (size_t i = 0; i < n * (size_t)nk; i++)
+        values[i] = NAN;
+    lev_model *m = malloc(sizeof *m);
+    if (!m)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    int rc = lev_model_init(m, v, err);
+    lev_trip *trips = NULL;
+    if (!rc)
+        rc = load_logs(logs, n, mapping, nthreads, &trips, status, errs, err);
+    lev_trip_result *res = rc ? NULL : calloc(n ? n : 1, sizeof *res);
+    if (!rc && !res)
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    if (!rc) {
+        unsigned char *use = calloc(n ? n : 1, 1);
+        if (!use) {
+            rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        } else {
+            for (size_t i = 0; i < n; i++)
+                use[i] = status[i] == LEV_OK;
+            lev_calib_options o;
+            validate_options(&o, soc0, -1);
+            lev_trips_run(m, trips, n, use, &o, nthreads, res, NULL, NULL, NULL);
+            for (size_t i = 0; i < n; i++) {
+                if (!use[i])
+                    continue;
+                status[i] = res[i].status;
+                errs[i] = res[i].err;
+                if (!res[i].status)
+                    lev_validation_values(&res[i].v, v->thermal,
+                                          values + i * (size_t)nk, nk);
+            }
+            free(use);
+        }
+    }
+    free(res);
+    free_trips(trips, n);
+    free(m);
+    return rc;
+}
+
+int lev_grid_count(const lev_vehicle *v, const char *const *specs, int nspecs,
+                   size_t *count, lev_error *err)
+{
+    if (!v || !count || (nspecs > 0 && !specs))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_grid_count: no vehicle, parameters or count");
+    lev_param_set *ps = calloc(1, sizeof *ps);
+    if (!ps)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    int rc = LEV_OK;
+    for (int k = 0; !rc && k < nspecs; k++)
+        rc = lev_param_add_grid(ps, specs[k], v, "--param", err);
+    *count = rc ? 0 : (ps->n ? lev_grid_size(ps) : 1);
+    free(ps);
+    return rc;
+}
+
+int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                   const char *mapping, const char *const *specs, int nspecs,
+                   const char *metric, double soc0, int nthreads, double *x,
+                   double *values, int *status, int *load_status,
+                   lev_error *load_errs, lev_error *err)
+{
+    if (!v || (n && (!logs || !load_status || !load_errs)) || !x || !values ||
+        !status || (nspecs > 0 && !specs))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_sweep_logs: no vehicle, logs, parameters or outputs");
+    int met = LEV_METRIC_SOC_FINAL;
+    if (metric && lev_metric_parse(metric, &met, err))
+        return LEV_E_INVALID;
+    lev_param_set *ps = calloc(1, sizeof *ps);
+    if (!ps)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    int rc = LEV_OK;
+    for (int k = 0; !rc && k < nspecs; k++)
+        rc = lev_param_add_grid(ps, specs[k], v, "--param", err);
+    lev_trip *trips = NULL;
+    if (!rc)
+        rc = load_logs(logs, n, mapping, nthreads, &trips, load_status,
+                       load_errs, err);
+    unsigned char *use = rc ? NULL : calloc(n ? n : 1, 1);
+    if (!rc && !use)
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    if (!rc) {
+        for (size_t i = 0; i < n; i++)
+            use[i] = load_status[i] == LEV_OK;
+        lev_sweep s;
+        memset(&s, 0, sizeof s);
+        s.base = v;
+        s.params = ps;
+        s.trips = trips;
+        s.ntrips = n;
+        s.use = use;
+        validate_options(&s.opt, soc0, met);
+        rc = lev_sweep_run(&s, nthreads, NULL, NULL, err);
+        if (!rc) {
+            for (size_t k = 0; k < s.ncombo; k++)
+                lev_grid_point(ps, k, x + k * (size_t)(ps->n ? ps->n : 1));
+            memcpy(values, s.value, s.ncombo * n * sizeof *values);
+            memcpy(status, s.status, s.ncombo * n * sizeof *status);
+            for (size_t i = 0; i < n; i++)
+                if (use[i] && s.trip_err[i].message[0] && !load_errs[i].message[0])
+                    load_errs[i] = s.trip_err[i];
+            if (s.combo_err.message[0] && err)
+                *err = s.combo_err;
+        }
+        lev_sweep_free(&s);
+    }
+    free(use);
+    free_trips(trips, n);
+    free(ps);
+    return rc;
+}

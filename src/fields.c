@@ -159,3 +159,93 @@ int lev_step_field(int index, const char **name, size_t *offset,
         *is_unsigned = STEP_FIELDS[index].is_unsigned;
     return LEV_OK;
 }
+
+/* ---- a validated trip ---------------------------------------------------- */
+
+#include "levsim/validate.h"
+
+#define LEV_VALIDATION_FIELDS(X)                                              \
+    X("samples", (double)v->n)                                                \
+    X("duration_s", v->duration_s)                                            \
+    X("distance_km", v->distance_m / 1000.0)                                  \
+    X("soc0", v->soc0)                                                        \
+    X("soc0_source", (double)v->soc0_source)                                  \
+    X("soc_meas_first", v->soc_meas_first)                                    \
+    X("soc_meas_last", v->soc_meas_last)                                      \
+    X("soc_sim_last", v->soc_sim_last)                                        \
+    X("soc_final_error_pts", 100.0 * v->soc_final_error)                      \
+    X("dsoc_meas_pct", 100.0 * v->dsoc_meas)                                  \
+    X("dsoc_sim_pct", 100.0 * v->dsoc_sim)                                    \
+    X("dsoc_error_pct", v->dsoc_error_pct)                                    \
+    X("soc_rms_error_pts", 100.0 * v->soc_rms_error)                          \
+    X("soc_max_error_pts", 100.0 * v->soc_max_error)                          \
+    X("soc_reg_intercept", v->soc_reg_intercept)                              \
+    X("soc_reg_slope_per_h", 3600.0 * v->soc_reg_slope_per_s)                 \
+    X("soc_reg_r2", v->soc_reg_r2)                                            \
+    X("dsoc_reg_pct", 100.0 * v->dsoc_reg)                                    \
+    X("soc_reg_rms_error_pts", 100.0 * v->soc_reg_rms_error)                  \
+    X("e_meas_kWh", v->e_meas_J / 3.6e6)                                      \
+    X("e_sim_kWh", v->e_sim_J / 3.6e6)                                        \
+    X("energy_error_pct", v->energy_error_pct)                                \
+    X("wh_per_km_meas", v->wh_per_km_meas)                                    \
+    X("wh_per_km_sim", v->wh_per_km_sim)                                      \
+    X("charge_meas_Ah", v->charge_meas_Ah)                                    \
+    X("charge_sim_Ah", v->charge_sim_Ah)                                      \
+    X("current_rms_error_A", v->current_rms_error_A)                          \
+    X("current_mean_error_A", v->current_mean_error_A)                        \
+    X("current_meas_rms_A", v->current_meas_rms_A)                            \
+    X("time_outside_band_s", v->run.time_outside_band_s)                      \
+    X("ambient_mean_C", v->run.ambient_mean_C)                                \
+    X("battery_temp_end_C", thermal ? v->run.battery_temp_end_C : NAN)        \
+    X("climate_kWh", v->run.e_climate_J / 3.6e6)                              \
+    X("regen_kWh", -v->run.e_motor_mech_neg_J / 3.6e6)                        \
+    X("friction_brake_kWh", v->run.loss_friction_J / 3.6e6)                   \
+    X("steps_regen_motor_limited", (double)v->run.n_regen_motor)              \
+    X("steps_regen_charge_limited", (double)v->run.n_regen_charge)            \
+    X("steps_regen_decel_capped", (double)v->run.n_regen_decel)               \
+    X("steps_regen_faded", (double)v->run.n_regen_fade)                       \
+    X("e_meas_standstill_kWh", STATE_E(meas, LEV_STATE_STANDSTILL))           \
+    X("e_sim_standstill_kWh", STATE_E(sim, LEV_STATE_STANDSTILL))             \
+    X("e_meas_accelerating_kWh", STATE_E(meas, LEV_STATE_ACCELERATING))       \
+    X("e_sim_accelerating_kWh", STATE_E(sim, LEV_STATE_ACCELERATING))         \
+    X("e_meas_cruising_kWh", STATE_E(meas, LEV_STATE_CRUISING))               \
+    X("e_sim_cruising_kWh", STATE_E(sim, LEV_STATE_CRUISING))                 \
+    X("e_meas_braking_kWh", STATE_E(meas, LEV_STATE_BRAKING))                 \
+    X("e_sim_braking_kWh", STATE_E(sim, LEV_STATE_BRAKING))
+
+#define STATE_E(which, k) (v->has_power ? v->e_state_##which##_J[k] / 3.6e6 : NAN)
+
+static const char *const VALIDATION_NAMES[] = {LEV_VALIDATION_FIELDS(NAME_OF)};
+#define VALIDATION_COUNT \
+    ((int)(sizeof VALIDATION_NAMES / sizeof *VALIDATION_NAMES))
+
+int lev_validation_key_count(void)
+{
+    return VALIDATION_COUNT;
+}
+
+const char *lev_validation_key(int index)
+{
+    return index >= 0 && index < VALIDATION_COUNT ? VALIDATION_NAMES[index]
+                                                  : NULL;
+}
+
+int lev_validation_values(const lev_validation *v, int thermal,
+                          double *values, int n)
+{
+    if (!v || !values)
+        return LEV_E_INVALID;
+    if (n < VALIDATION_COUNT)
+        return LEV_E_RANGE;
+    int i = 0;
+#define VALUE_OF(name, expr) values[i++] = (expr);
+    LEV_VALIDATION_FIELDS(VALUE_OF)
+#undef VALUE_OF
+    return LEV_OK;
+}
+
+const char *lev_soc0_source_name(int source)
+{
+    static const char *const SRC[] = {"auto", "log", "voltage", "given"};
+    return SRC[source & 3];
+}

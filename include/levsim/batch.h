@@ -184,6 +184,36 @@ int lev_batch_fit_objective(void *ctx, const double *x, double *f,
                             lev_error *err);
 void lev_batch_fit_free(lev_batch_fit *f);
 
+/* ---- flat entry points (for bindings: arrays in, arrays out) ------------ */
+
+/* Validates every log (its initial SOC from the log, or soc0 for all when
+ * soc0 is not NAN) with the mapping file (NULL: the columns' own names), on
+ * nthreads threads: values[i * lev_validation_key_count() + k] is key k of
+ * trip i (NAN where the trip failed or lacks the quantity), status[i] and
+ * errs[i] say how trip i went.  Returns a status for the whole call (the
+ * vehicle, the mapping, memory). */
+int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                      const char *mapping, double soc0, int nthreads,
+                      double *values, int *status, lev_error *errs,
+                      lev_error *err);
+
+/* The number of combinations of the grid "KEY=V1,V2,..." / "KEY=LO:HI:N"
+ * specs over v (lev_param_add_grid's checks). */
+int lev_grid_count(const lev_vehicle *v, const char *const *specs, int nspecs,
+                   size_t *count, lev_error *err);
+
+/* The grid of specs over the logs (levsim sweep): for combination c (of
+ * lev_grid_count's count), x[c * nspecs + k] is its value of parameter k,
+ * values[c * n + i] the metric (metric's name, NULL: soc-final) on trip i
+ * and status[c * n + i] its status (-1: a trip that did not load);
+ * load_status and load_errs say how each log loaded (or its first failure
+ * under the grid).  err names the first refused combination, if any. */
+int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                   const char *mapping, const char *const *specs, int nspecs,
+                   const char *metric, double soc0, int nthreads, double *x,
+                   double *values, int *status, int *load_status,
+                   lev_error *load_errs, lev_error *err);
+
 #if defined(__GNUC__)
 #pragma GCC visibility pop
 #endif

@@ -343,6 +343,18 @@ typedef struct lev_calib_options {
 
 void lev_calib_options_default(lev_calib_options *o);
 
+/* A validated trip as named numbers: the columns of `levsim validate
+ * --out` after trip, file, status and message, in its order and units
+ * (soc0_source as its lev_soc0_source code; lev_soc0_source_name gives its
+ * word), NAN where the CSV leaves the field empty; battery_temp_end_C only
+ * with thermal.  Errors: NULL (LEV_E_INVALID), n below the count
+ * (LEV_E_RANGE). */
+int lev_validation_key_count(void);
+const char *lev_validation_key(int index);
+int lev_validation_values(const lev_validation *v, int thermal,
+                          double *values, int n);
+const char *lev_soc0_source_name(int source);
+
 /* The metric of one trip under a prepared model (lev_validate, then
  * lev_metric_value).  v (may be NULL) receives the validation. */
 int lev_trip_error(const lev_model *m, const lev_trip *t,

@@ -27,7 +27,8 @@ from ._lib import ABI, LIBRARY_PATH, abi_problems, ffi, lib
 __all__ = [
     "Error", "InvalidValue", "ParseError", "FileError", "OutOfMemory",
     "UnknownName", "Depleted", "OutOfRange", "AbiMismatch",
-    "Vehicle", "Cycle", "Result", "Stepper", "run", "presets", "cycles",
+    "Vehicle", "Cycle", "Result", "Stepper", "run", "validate", "sweep",
+    "SweepResult", "presets", "cycles",
     "version", "STEP_DTYPE", "SUMMARY_KEYS",
 ]
 
@@ -117,9 +118,12 @@ if _problems:
                       % (LIBRARY_PATH, "; ".join(_problems)))
 
 
+_VERSION = _text(lib.lev_version())
+
+
 def version():
     """The library's version (lev_version)."""
-    return _text(lib.lev_version())
+    return _VERSION
 
 
 def _names(array):
@@ -164,6 +168,24 @@ SUMMARY_KEYS = tuple(_text(lib.lev_summary_key(i))
 # ---- vehicles ---------------------------------------------------------------
 
 _KINDS = ("number", "integer", "string", "table", "map")
+_PRESETS = frozenset(presets())
+_PROTOTYPES = {}
+
+
+def _preset_prototype(name):
+    """A preset built once, with its model: (vehicle buffer, model buffer).
+    Vehicles of that preset share them until one is changed."""
+    proto = _PROTOTYPES.get(name)
+    if proto is None:
+        vbuf = ffi.new("char[]", ABI.vehicle)
+        mbuf = ffi.new("char[]", ABI.model)
+        err = _err()
+        _check(lib.lev_vehicle_preset_abi(name.encode(), ffi.cast("lev_vehicle *", vbuf),
+                                          err, ABI), err)
+        _check(lib.lev_model_init_abi(ffi.cast("lev_model *", mbuf),
+                                      ffi.cast("lev_vehicle *", vbuf), err, ABI), err)
+        proto = _PROTOTYPES[name] = (vbuf, mbuf)
+    return proto
 
 
 class Vehicle:
@@ -173,16 +195,29 @@ class Vehicle:
     a copy of another Vehicle.  `set` applies overrides as --set does."""
 
     def __init__(self, spec="quadricycle", set=None):
-        self._buf = ffi.new("char[]", ABI.vehicle)
-        self._v = ffi.cast("lev_vehicle *", self._buf)
-        err = _err()
+        self._shared = False
+        self._model_buf = None
         overrides = {}
+        err = _err()
+        if isinstance(spec, str) and spec in _PRESETS and not set:
+            pass  # below: no buffer of its own yet
+        else:
+            self._buf = ffi.new("char[]", ABI.vehicle)
+            self._v = ffi.cast("lev_vehicle *", self._buf)
         if isinstance(spec, Vehicle):
             ffi.memmove(self._buf, spec._buf, ABI.vehicle)
+            self._model_buf = spec._model_buf if not set else None
         elif isinstance(spec, dict):
             overrides = dict(spec)
             base = overrides.pop("base", "quadricycle")
             _check(lib.lev_vehicle_preset_abi(_enc(base), self._v, err, ABI), err)
+        elif isinstance(spec, str) and spec in _PRESETS and not set:
+            # the preset's own buffer and model, shared until a set()
+            self._buf, self._model_buf = _preset_prototype(spec)
+            self._v = ffi.cast("lev_vehicle *", self._buf)
+            self._shared = True
+        elif isinstance(spec, str) and spec in _PRESETS:
+            ffi.memmove(self._buf, _preset_prototype(spec)[0], ABI.vehicle)
         elif spec is None or isinstance(spec, (str, os.PathLike)):
             _check(lib.lev_vehicle_open(ffi.NULL if spec is None else _enc(spec),
                                         self._v, ffi.NULL, err), err)
@@ -212,6 +247,11 @@ class Vehicle:
         a list through the vehicle-file syntax.  The vehicle is unchanged
         when the value is refused."""
         err = _err()
+        if self._shared:  # copy on write
+            buf = ffi.new("char[]", ABI.vehicle)
+            ffi.memmove(buf, self._buf, ABI.vehicle)
+            self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
+        self._model_buf = None
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             _check(lib.lev_vehicle_set_number(self._v, key.encode(),
                                               float(value), err), err)
@@ -256,11 +296,14 @@ class Vehicle:
         return _text(buf)
 
     def _model(self):
-        buf = ffi.new("char[]", ABI.model)
-        err = _err()
-        _check(lib.lev_model_init_abi(ffi.cast("lev_model *", buf), self._v,
-                                      err, ABI), err)
-        return buf
+        """The prepared model, built once until the vehicle changes."""
+        if self._model_buf is None:
+            buf = ffi.new("char[]", ABI.model)
+            err = _err()
+            _check(lib.lev_model_init_abi(ffi.cast("lev_model *", buf), self._v,
+                                          err, ABI), err)
+            self._model_buf = buf
+        return self._model_buf
 
     def __repr__(self):
         return "levsim.Vehicle(%r)" % self.name
@@ -391,6 +434,24 @@ class Result:
                    s["battery_Wh_per_km"] or float("nan"), s["soc0"], s["final_soc"]))
 
 
+_BUILTIN = frozenset(n.upper() for n in cycles())
+_CYCLES = {}
+
+
+def _named_cycle(spec, dt):
+    """A built-in cycle is built once per (name, dt): cycles do not change;
+    a file is read on every call."""
+    if isinstance(spec, str) and spec.upper() in _BUILTIN:
+        key = (spec.upper(), float(dt))
+        c = _CYCLES.get(key)
+        if c is None:
+            if len(_CYCLES) > 256:
+                _CYCLES.clear()
+            c = _CYCLES[key] = Cycle(spec, dt=dt)
+        return c
+    return Cycle(spec, dt=dt)
+
+
 def _options(soc0, stop_on_depletion, battery_temp0_C):
     o = ffi.new("lev_run_options *")
     lib.lev_run_options_default(o)
@@ -409,7 +470,7 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
     that depletes the battery returns with status "depleted" (the steps up
     to there); any other failure raises levsim.Error."""
     v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
-    c = cycle if isinstance(cycle, Cycle) else Cycle(cycle, dt=dt)
+    c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
     model = v._model()
     o = _options(soc0, stop_on_depletion, battery_temp0_C)
     arr = np.zeros(len(c), dtype=STEP_DTYPE) if steps else None
@@ -420,16 +481,15 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
                      ffi.cast("lev_summary *", sumbuf), err)
     if st not in (0, 6):
         _raise(st, err)
-    n = lib.lev_summary_key_count()
+    n = len(SUMMARY_KEYS)
     vals = ffi.new("double[]", n)
     _check(lib.lev_summary_values(ffi.cast("lev_summary *", sumbuf), v._v,
                                   c._c, o, vals, n))
     status = "depleted" if st == 6 else "ok"
-    summary = {"levsim_version": version(), "vehicle": v.name, "cycle": c.name,
+    summary = {"levsim_version": _VERSION, "vehicle": v.name, "cycle": c.name,
                "status": status}
-    for i, key in enumerate(SUMMARY_KEYS):
-        x = vals[i]
-        summary[key] = x if math.isfinite(x) else None
+    summary.update(zip(SUMMARY_KEYS, [x if math.isfinite(x) else None
+                                      for x in ffi.unpack(vals, n)]))
     if steps:
         arr = arr[: int(summary["steps"])]
     return Result(summary, arr, status)
@@ -474,3 +534,145 @@ class Stepper:
                    "a step that is not > 0)" % (v_target_mps, grade, dt)
                    if st != 6 else "the battery is at its floor")
         return self.last
+
+
+# ---- logged trips: validate and sweep ---------------------------------------
+
+VALIDATION_KEYS = tuple(_text(lib.lev_validation_key(i))
+                        for i in range(lib.lev_validation_key_count()))
+
+
+def _table(columns, frame):
+    if frame:
+        try:
+            import pandas as pd
+            return pd.DataFrame(columns)
+        except ImportError:
+            pass
+    return columns
+
+
+def _logs(logs):
+    if isinstance(logs, (str, os.PathLike)):
+        logs = [logs]
+    paths = [os.fspath(p) for p in logs]
+    keep = [ffi.new("char[]", _enc(p)) for p in paths]
+    arr = ffi.new("const char *[]", keep)
+    return paths, keep, arr
+
+
+def _stem(path):
+    base = os.path.basename(path)
+    return base.rsplit(".", 1)[0] if "." in base else base
+
+
+def _threads(threads):
+    return lib.lev_threads_online() if threads is None else int(threads)
+
+
+def validate(vehicle, logs, mapping=None, soc0=None, threads=None, set=None,
+             frame=True):
+    """Simulates each logged trip from its initial SOC (or soc0) and
+    compares it with the log, as `levsim validate --out`: one row per trip
+    with its columns (trip, file, status, message, then VALIDATION_KEYS).
+    A pandas DataFrame (frame=True and pandas installed) or a dict of
+    columns.  A trip that fails has status "failed" and its message."""
+    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    paths, keep, arr = _logs(logs)
+    n, nk = len(paths), len(VALIDATION_KEYS)
+    values = np.full(max(1, n * nk), np.nan)
+    status = ffi.new("int[]", max(1, n))
+    errs = ffi.new("lev_error[]", max(1, n))
+    err = _err()
+    _check(lib.lev_validate_logs(v._v, arr, n, ffi.NULL if mapping is None else _enc(mapping),
+                                 math.nan if soc0 is None else float(soc0),
+                                 _threads(threads), ffi.from_buffer("double[]", values),
+                                 status, errs, err), err)
+    values = values[: n * nk].reshape(n, nk)
+    cols = {"trip": [], "file": paths, "status": [], "message": []}
+    for i in range(n):
+        cols["trip"].append(_stem(paths[i]))
+        cols["status"].append("ok" if status[i] == 0 else "failed")
+        cols["message"].append("" if status[i] == 0 else _text(errs[i].message))
+    for k, key in enumerate(VALIDATION_KEYS):
+        if key == "soc0_source":
+            cols[key] = [_text(lib.lev_soc0_source_name(int(x))) if x == x else None
+                         for x in values[:, k]]
+        else:
+            cols[key] = values[:, k].copy()
+    return _table(cols, frame)
+
+
+class SweepResult:
+    """A grid over logged trips: .params (keys), .x (combinations x params),
+    .values and .status (combinations x trips), .trips; .table() one row per
+    combination and trip; .best(aggregate="rms") the combination with the
+    smallest aggregate over trips that all ran."""
+
+    def __init__(self, params, x, values, status, trips, metric):
+        self.params, self.x, self.values, self.status = params, x, values, status
+        self.trips, self.metric = trips, metric
+
+    def aggregate(self, how="rms"):
+        ok = np.all(self.status == 0, axis=1)
+        v = self.values
+        agg = {"rms": lambda a: np.sqrt(np.mean(a * a, axis=1)),
+               "mean": lambda a: np.mean(a, axis=1),
+               "mae": lambda a: np.mean(np.abs(a), axis=1),
+               "max": lambda a: np.max(np.abs(a), axis=1)}[how](v)
+        return np.where(ok, agg, np.nan)
+
+    def best(self, how="rms"):
+        a = self.aggregate(how)
+        if np.all(np.isnan(a)):
+            return None
+        k = int(np.nanargmin(a))
+        return dict(zip(self.params, self.x[k])), float(a[k])
+
+    def table(self, frame=True):
+        nc, nt = self.values.shape
+        cols = {p: np.repeat(self.x[:, j], nt) for j, p in enumerate(self.params)}
+        cols["trip"] = list(self.trips) * nc
+        cols[self.metric] = self.values.reshape(-1)
+        cols["status"] = self.status.reshape(-1)
+        return _table(cols, frame)
+
+
+def sweep(vehicle, logs, params, mapping=None, metric=None, soc0=None,
+          threads=None, set=None):
+    """Every combination of params ({"section.key": [values] or "lo:hi:n"},
+    the first varying slowest, as levsim sweep --param) on every logged
+    trip, in parallel in the library: a SweepResult."""
+    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    specs = []
+    for key, vals in params.items():
+        if isinstance(vals, str):
+            specs.append("%s=%s" % (key, vals))
+        else:
+            specs.append("%s=%s" % (key, ",".join(repr(float(x)) for x in vals)))
+    keep_s = [ffi.new("char[]", s_.encode()) for s_ in specs]
+    sarr = ffi.new("const char *[]", keep_s) if specs else ffi.NULL
+    err = _err()
+    count = ffi.new("size_t *")
+    _check(lib.lev_grid_count(v._v, sarr, len(specs), count, err), err)
+    paths, keep, arr = _logs(logs)
+    n, nc, npar = len(paths), count[0], max(1, len(specs))
+    x = np.zeros(nc * npar)
+    values = np.full(max(1, nc * n), np.nan)
+    status = np.full(max(1, nc * n), -1, dtype=np.intc)
+    load_status = ffi.new("int[]", max(1, n))
+    load_errs = ffi.new("lev_error[]", max(1, n))
+    _check(lib.lev_sweep_logs(v._v, arr, n, ffi.NULL if mapping is None else _enc(mapping),
+                              sarr, len(specs),
+                              ffi.NULL if metric is None else metric.encode(),
+                              math.nan if soc0 is None else float(soc0), _threads(threads),
+                              ffi.from_buffer("double[]", x),
+                              ffi.from_buffer("double[]", values),
+                              ffi.from_buffer("int[]", status), load_status, load_errs,
+                              err), err)
+    for i in range(n):
+        if load_status[i]:
+            _raise(load_status[i], load_errs[i])
+    return SweepResult(list(params), x.reshape(nc, npar)[:, :len(specs)],
+                       values[: nc * n].reshape(nc, n), status[: nc * n].reshape(nc, n),
+                       [_stem(p) for p in paths], metric or "soc-final")

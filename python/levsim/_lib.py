@@ -110,6 +110,21 @@ const char *lev_summary_key(int index);
 int lev_summary_values(const lev_summary *s, const lev_vehicle *v,
                        const lev_cycle *c, const lev_run_options *o,
                        double *values, int n);
+int lev_validation_key_count(void);
+const char *lev_validation_key(int index);
+const char *lev_soc0_source_name(int source);
+int lev_threads_online(void);
+int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                      const char *mapping, double soc0, int nthreads,
+                      double *values, int *status, lev_error *errs,
+                      lev_error *err);
+int lev_grid_count(const lev_vehicle *v, const char *const *specs, int nspecs,
+                   size_t *count, lev_error *err);
+int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                   const char *mapping, const char *const *specs, int nspecs,
+                   const char *metric, double soc0, int nthreads, double *x,
+                   double *values, int *status, int *load_status,
+                   lev_error *load_errs, lev_error *err);
 int lev_step_field_count(void);
 int lev_step_field(int index, const char **name, size_t *offset,
                    int *is_unsigned);

@@ -182,3 +182,60 @@ def test_abi_and_version():
     assert _lib.abi_problems() == []
     assert levsim.version() == subprocess.run(
         [LEVSIM_CLI, "--version"], capture_output=True, text=True).stdout.split()[1]
+
+
+TWIZY_LOGS = [str(LOGS / "twizy_T3_05_25_2021_1.csv"),
+              str(LOGS / "twizy_T1_06_30_2021_1_rows1-900.csv")]
+
+
+def test_validate_equals_cli(tmp_path):
+    import csv as csvmod
+    logs = TWIZY_LOGS + [str(LOGS / "changchun_trip_022.csv"), str(tmp_path / "gone.csv")]
+    t = levsim.validate("twizy", logs, mapping=LOGS / "twizy.map", frame=False)
+    out = tmp_path / "v.csv"
+    subprocess.run([LEVSIM_CLI, "validate", "--vehicle", "twizy", "--mapping",
+                    str(LOGS / "twizy.map"), "--out", str(out)] + logs,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rows = list(csvmod.DictReader(open(out)))
+    assert len(rows) == len(logs)
+    assert t["status"] == [r["status"] for r in rows]
+    for i, r in enumerate(rows):
+        if r["status"] != "ok":
+            assert t["message"][i] != ""
+            continue
+        assert t["message"][i] == r["message"] == ""
+        for k in levsim.VALIDATION_KEYS:
+            got = t[k][i]
+            if k == "soc0_source":
+                assert got == r[k]
+            elif r[k] == "":
+                assert got != got  # NaN where the CSV is empty
+            else:
+                assert float("%.10g" % got) == float(r[k]), (k, got, r[k])
+    assert "gone.csv" in t["message"][3]
+
+
+def test_sweep_equals_cli(tmp_path):
+    s = levsim.sweep("twizy", TWIZY_LOGS, {"vehicle.rolling_coef": "0.004:0.016:7",
+                                           "aux.power_W": [0, 100, 200, 300]},
+                     mapping=LOGS / "twizy.map")
+    assert s.values.shape == (28, 2) and s.x.shape == (28, 2)
+    assert np.all(s.status == 0)
+    best, agg = s.best()
+    p = subprocess.run([LEVSIM_CLI, "sweep", "--vehicle", "twizy", "--mapping",
+                        str(LOGS / "twizy.map"), "--param", "vehicle.rolling_coef=0.004:0.016:7",
+                        "--param", "aux.power_W=0,100,200,300"] + TWIZY_LOGS,
+                       capture_output=True, text=True)
+    assert "--set vehicle.rolling_coef=%.10g --set aux.power_W=%.10g" % (
+        best["vehicle.rolling_coef"], best["aux.power_W"]) in p.stdout
+    # each cell is the validation's metric at that vehicle
+    v = levsim.Vehicle("twizy", set={"vehicle.rolling_coef": s.x[5, 0],
+                                     "aux.power_W": s.x[5, 1]})
+    t = levsim.validate(v, TWIZY_LOGS, mapping=LOGS / "twizy.map", frame=False)
+    assert np.allclose(s.values[5], t["soc_final_error_pts"], rtol=0, atol=1e-12)
+    tab = s.table(frame=False)
+    assert len(tab["trip"]) == 56
+    with pytest.raises(levsim.UnknownName):
+        levsim.sweep("twizy", TWIZY_LOGS, {"vehicle.mass": [1, 2]}, mapping=LOGS / "twizy.map")
+    with pytest.raises(levsim.FileError):
+        levsim.sweep("twizy", [str(tmp_path / "gone.csv")], {"aux.power_W": [1]})

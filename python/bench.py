@@ -1,0 +1,98 @@
+"""The Python layer's cost and a fleet's throughput.
+
+    python3 python/bench.py [overhead|fleet|all]
+
+overhead: WMTC part 1 (600 steps) run by lev_run through cffi with a model
+and cycle prepared once (the C library's own time) against levsim.run with
+a Vehicle and a Cycle prepared once, and against levsim.run by names
+(vehicle and cycle built on every call); best of 7 batches.
+fleet: the same 1000+ jobs serially in this process, then on a LocalCluster
+of 1 and 2 workers: jobs/s and simulated steps/s.
+"""
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import levsim  # noqa: E402
+from levsim import ABI, ffi, lib  # noqa: E402
+
+
+def best(fn, n, batches=7):
+    out = []
+    for _ in range(batches):
+        t = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out.append((time.perf_counter() - t) / n)
+    return min(out)
+
+
+def overhead():
+    v = levsim.Vehicle("twizy")
+    c = levsim.Cycle("WMTC_PART1")
+    model = v._model()
+    o = ffi.new("lev_run_options *")
+    lib.lev_run_options_default(o)
+    steps = ffi.new("char[]", ABI.step * len(c))
+    sumbuf = ffi.new("char[]", ABI.summary)
+    err = ffi.new("lev_error *")
+
+    def c_only():
+        lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
+                    ffi.cast("lev_step *", steps), ffi.cast("lev_summary *", sumbuf), err)
+
+    n = 300
+    t_c = best(c_only, n)
+    t_obj = best(lambda: levsim.run(v, c), n)
+    t_obj_nosteps = best(lambda: levsim.run(v, c, steps=False), n)
+    t_names = best(lambda: levsim.run("twizy", "WMTC_PART1"), n)
+    print("WMTC part 1, 600 steps (twizy): best of 7 batches of %d runs" % n)
+    print("  lev_run through cffi (model, cycle, buffers ready)  %8.1f us" % (1e6 * t_c))
+    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %%)"
+          % (1e6 * t_obj, 100 * (t_obj / t_c - 1)))
+    print("  levsim.run(Vehicle, Cycle, steps=False)            %8.1f us  (+%.1f %%)"
+          % (1e6 * t_obj_nosteps, 100 * (t_obj_nosteps / t_c - 1)))
+    print("  levsim.run('twizy', 'WMTC_PART1')                  %8.1f us  (+%.1f %%)"
+          % (1e6 * t_names, 100 * (t_names / t_c - 1)))
+
+
+def fleet():
+    import levsim.fleet as F
+    from dask.distributed import Client, LocalCluster
+    cycles = ["ECE15", "EUDC", "UDDS", "WMTC_PART1", "HWFET", "ARTEMIS_URBAN",
+              "NEDC", "WLTC_CLASS1"]
+    jobs = [{"vehicle": v, "cycle": c, "set.aux.power_W": a, "set.vehicle.rolling_coef": k}
+            for v in levsim.presets() for c in cycles for a in (0, 100, 200, 300, 400)
+            for k in (0.005, 0.008, 0.011, 0.014, 0.017)]
+    t = time.perf_counter()
+    ref = F.serial(jobs)
+    t_serial = time.perf_counter() - t
+    steps = sum(r["steps"] for r in ref)
+    print("%d jobs, %d simulated steps" % (len(jobs), steps))
+    print("  serial, this process      %7.2f s  %8.0f jobs/s  %6.2f M steps/s"
+          % (t_serial, len(jobs) / t_serial, steps / t_serial / 1e6))
+    for nw in (1, 2):
+        lc = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
+                          dashboard_address=None)
+        cl = Client(lc)
+        F.run(jobs[:20], client=cl, frame=False)  # warm the workers
+        ts = []
+        for _ in range(3):
+            t = time.perf_counter()
+            got = F.run(jobs, client=cl, frame=False)
+            ts.append(time.perf_counter() - t)
+        assert got == ref
+        tb = min(ts)
+        print("  Dask, %d worker%s          %7.2f s  %8.0f jobs/s  %6.2f M steps/s"
+              % (nw, " " if nw == 1 else "s", tb, len(jobs) / tb, steps / tb / 1e6))
+        cl.close()
+        lc.close()
+
+
+if __name__ == "__main__":
+    what = sys.argv[1] if len(sys.argv) > 1 else "all"
+    if what in ("overhead", "all"):
+        overhead()
+    if what in ("fleet", "all"):
+        fleet()
