@@ -42,19 +42,32 @@ def overhead():
         lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
                     ffi.cast("lev_step *", steps), ffi.cast("lev_summary *", sumbuf), err)
 
+    def c_fresh():
+        buf = ffi.new("char[]", ABI.step * len(c))  # calloc, as np.zeros
+        lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
+                    ffi.cast("lev_step *", buf), ffi.cast("lev_summary *", sumbuf), err)
+
+    def c_nosteps():
+        lib.lev_run(ffi.cast("lev_model *", model), c._c, o, ffi.NULL,
+                    ffi.cast("lev_summary *", sumbuf), err)
+
     n = 300
     t_c = best(c_only, n)
+    t_cf = best(c_fresh, n)
+    t_cn = best(c_nosteps, n)
     t_obj = best(lambda: levsim.run(v, c), n)
     t_obj_nosteps = best(lambda: levsim.run(v, c, steps=False), n)
     t_names = best(lambda: levsim.run("twizy", "WMTC_PART1"), n)
     print("WMTC part 1, 600 steps (twizy): best of 7 batches of %d runs" % n)
     print("  lev_run through cffi (model, cycle, buffers ready)  %8.1f us" % (1e6 * t_c))
-    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %%)"
-          % (1e6 * t_obj, 100 * (t_obj / t_c - 1)))
-    print("  levsim.run(Vehicle, Cycle, steps=False)            %8.1f us  (+%.1f %%)"
-          % (1e6 * t_obj_nosteps, 100 * (t_obj_nosteps / t_c - 1)))
-    print("  levsim.run('twizy', 'WMTC_PART1')                  %8.1f us  (+%.1f %%)"
-          % (1e6 * t_names, 100 * (t_names / t_c - 1)))
+    print("  lev_run through cffi, a new step buffer per run    %8.1f us" % (1e6 * t_cf))
+    print("  lev_run through cffi, no steps                     %8.1f us" % (1e6 * t_cn))
+    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %% on a new buffer per run)"
+          % (1e6 * t_obj, 100 * (t_obj / t_cf - 1)))
+    print("  levsim.run(Vehicle, Cycle, steps=False)            %8.1f us  (+%.1f %% on no steps)"
+          % (1e6 * t_obj_nosteps, 100 * (t_obj_nosteps / t_cn - 1)))
+    print("  levsim.run('twizy', 'WMTC_PART1')                  %8.1f us  (+%.1f %% on a new buffer per run)"
+          % (1e6 * t_names, 100 * (t_names / t_cf - 1)))
 
 
 def fleet():

@@ -19,6 +19,7 @@ Errors raise levsim.Error subclasses with the library's status and message
 """
 import math
 import os
+import threading
 
 import numpy as np
 
@@ -230,7 +231,7 @@ class Vehicle:
 
     @property
     def name(self):
-        return _text(lib.lev_vehicle_name(self._v))
+        return ffi.string(lib.lev_vehicle_name(self._v)).decode("utf-8", "replace")
 
     def copy(self):
         return Vehicle(self)
@@ -452,14 +453,33 @@ def _named_cycle(spec, dt):
     return Cycle(spec, dt=dt)
 
 
+_DEFAULT_OPTIONS = ffi.new("lev_run_options *")
+lib.lev_run_options_default(_DEFAULT_OPTIONS)
+
+
 def _options(soc0, stop_on_depletion, battery_temp0_C):
-    o = ffi.new("lev_run_options *")
-    lib.lev_run_options_default(o)
+    o = ffi.new("lev_run_options *", _DEFAULT_OPTIONS[0])
     o.soc0 = float(soc0)
     o.stop_on_depletion = 1 if stop_on_depletion else 0
     if battery_temp0_C is not None:
         o.battery_temp0_C = float(battery_temp0_C)
     return o
+
+
+_SCRATCH = threading.local()
+_NSUM = len(SUMMARY_KEYS)
+_VALUES_NP = None
+
+
+def _scratch():
+    """Per-thread buffers for a run's summary (reused, not returned)."""
+    sc = getattr(_SCRATCH, "bufs", None)
+    if sc is None:
+        sumbuf = ffi.new("char[]", ABI.summary)
+        vals = np.empty(_NSUM)
+        sc = _SCRATCH.bufs = (ffi.cast("lev_summary *", sumbuf), sumbuf, vals,
+                              ffi.from_buffer("double[]", vals), ffi.new("lev_error *"))
+    return sc
 
 
 def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
@@ -474,22 +494,21 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
     model = v._model()
     o = _options(soc0, stop_on_depletion, battery_temp0_C)
     arr = np.zeros(len(c), dtype=STEP_DTYPE) if steps else None
-    sumbuf = ffi.new("char[]", ABI.summary)
-    err = _err()
+    sump, _keep, vals, valp, err = _scratch()
     st = lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
                      ffi.cast("lev_step *", ffi.from_buffer(arr)) if steps else ffi.NULL,
-                     ffi.cast("lev_summary *", sumbuf), err)
+                     sump, err)
     if st not in (0, 6):
         _raise(st, err)
-    n = len(SUMMARY_KEYS)
-    vals = ffi.new("double[]", n)
-    _check(lib.lev_summary_values(ffi.cast("lev_summary *", sumbuf), v._v,
-                                  c._c, o, vals, n))
+    _check(lib.lev_summary_values(sump, v._v, c._c, o, valp, _NSUM))
     status = "depleted" if st == 6 else "ok"
     summary = {"levsim_version": _VERSION, "vehicle": v.name, "cycle": c.name,
                "status": status}
-    summary.update(zip(SUMMARY_KEYS, [x if math.isfinite(x) else None
-                                      for x in ffi.unpack(vals, n)]))
+    summary.update(zip(SUMMARY_KEYS, vals.tolist()))
+    fin = np.isfinite(vals)
+    if not fin.all():
+        for i in np.flatnonzero(~fin).tolist():
+            summary[SUMMARY_KEYS[i]] = None
     if steps:
         arr = arr[: int(summary["steps"])]
     return Result(summary, arr, status)
