@@ -152,16 +152,16 @@ static int write_table(const char *path, const lev_range_cycle *rows, size_t n)
     cli_out o;
     if (cli_out_open(&o, path))
         return -1;
-    fputs("repetition,complete,soc_start,soc_end,distance_km,charge_Ah,"
-          "battery_Wh,internal_Wh,battery_Wh_per_km,internal_Wh_per_km,"
-          "Ah_per_km,outside_band_s\n", o.f);
-    for (size_t k = 0; k < n; k++) {
-        const lev_range_cycle *w = &rows[k];
-        fprintf(o.f, "%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n",
-                w->index, w->complete, w->soc_start, w->soc_end,
-                w->distance_m / 1000.0, w->charge_Ah, w->battery_Wh,
-                w->internal_Wh, w->Wh_per_km, w->internal_Wh_per_km, w->Ah_per_km,
-                w->outside_band_s);
+    int nk = lev_range_row_key_count();
+    double vals[32];
+    for (int k = 0; k < nk; k++)
+        fprintf(o.f, "%s%s", k ? "," : "", lev_range_row_key(k));
+    fputc('\n', o.f);
+    for (size_t r = 0; r < n && nk <= 32; r++) {
+        lev_range_row_values(&rows[r], vals, 32);
+        for (int k = 0; k < nk; k++)
+            fprintf(o.f, k < 2 ? "%s%.0f" : "%s%.10g", k ? "," : "", vals[k]);
+        fputc('\n', o.f);
     }
     return cli_out_close(&o);
 }
@@ -188,44 +188,14 @@ static int write_json(const char *path, const lev_vehicle *v, const lev_cycle *c
     fputs(",\n  \"cycle\": ", f);
     cli_json_string(f, c->name);
     fprintf(f, ",\n  \"stop_reason\": \"%s\",\n", lev_range_stop_name(r->stop_reason));
-    jnum(f, "range_km", r->range_km, ",");
-    jnum(f, "cycles", r->cycles, ",");
-    jnum(f, "cycles_complete", r->cycles_complete, ",");
-    jnum(f, "stop_time_s", r->stop_time_s, ",");
-    jnum(f, "soc_end", r->soc_end, ",");
-    jnum(f, "charge_Ah", r->charge_Ah, ",");
-    jnum(f, "battery_Wh", r->battery_Wh, ",");
-    jnum(f, "battery_Wh_per_km", r->battery_Wh_per_km, ",");
-    jnum(f, "recharge_current_A", r->recharge_current_A, ",");
-    jnum(f, "recharge_time_h", r->recharge_time_h, ",");
-    jnum(f, "recharge_battery_Wh", r->recharge_battery_Wh, ",");
-    jnum(f, "recharge_battery_loss_Wh", r->recharge_loss_Wh, ",");
-    jnum(f, "charger_eff", o->charger_eff, ",");
-    jnum(f, "charger_loss_Wh", r->charger_loss_Wh, ",");
-    jnum(f, "mains_Wh", r->mains_Wh, ",");
-    jnum(f, "mains_Wh_per_km", r->mains_Wh_per_km, ",");
-    jnum(f, "outside_band_first_cycle_s", r->outside_first_cycle_s, ",");
-    jnum(f, "band_kmh", o->band_speed_mps * 3.6, ",");
-    jnum(f, "band_s", o->band_time_s, ",");
-    jnum(f, "excursion_max_s", o->excursion_max_s, ",");
-    jnum(f, "strict", o->strict, ",");
-    jnum(f, "cycle_distance_km", g->distance_m / 1000.0, ",");
-    jnum(f, "energy_request_no_regen_kJ", g->energy_no_regen_J / 1000.0, ",");
-    jnum(f, "energy_request_full_regen_kJ", g->energy_full_regen_J / 1000.0, ",");
-    jnum(f, "peak_power_request_kW", g->peak_power_W / 1000.0, ",");
-    for (int k = 0; k < 2; k++) {
-        char key[64];
-        const char *tag = k ? "soc_b" : "soc_a";
-        snprintf(key, sizeof key, "%s", tag);
-        jnum(f, key, g->soc_start[k], ",");
-        snprintf(key, sizeof key, "%s_charge_Ah", tag);
-        jnum(f, key, g->charge_Ah[k], ",");
-        snprintf(key, sizeof key, "%s_delta_soc", tag);
-        jnum(f, key, g->delta_soc[k], ",");
-        snprintf(key, sizeof key, "%s_range_km", tag);
-        jnum(f, key, g->range_km[k], ",");
+    int nk = lev_range_key_count();
+    double vals[64];
+    if (nk > 64 || lev_range_values(r, g, o, vals, 64)) {
+        cli_out_release(&out);
+        return -1;
     }
-    jnum(f, "mean_range_km", g->range_mean_km, "");
+    for (int k = 0; k < nk; k++)
+        jnum(f, lev_range_key(k), vals[k], k == nk - 1 ? "" : ",");
     fputs("}\n", f);
     return cli_out_close(&out);
 }

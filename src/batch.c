@@ -777,3 +777,136 @@ int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
     free(ps);
     return rc;
 }
+
+int lev_fit_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                 const char *mapping, const char *const *specs, int nspecs,
+                 const char *metric, const char *aggregate,
+                 const unsigned char *is_test, int starts, int max_evals,
+                 double soc0, int nthreads, double *x, int *at_bound,
+                 double *before, double *after, int *status, lev_error *errs,
+                 double *figures, lev_error *err)
+{
+    if (!v || !logs || !n || !specs || nspecs < 1 || !is_test || !x ||
+        !at_bound || !before || !after || !status || !errs || !figures)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_fit_logs: no vehicle, logs, parameters, split or "
+                        "outputs");
+    int met = LEV_METRIC_SOC_FINAL, agg = LEV_AGG_RMS;
+    if ((metric && lev_metric_parse(metric, &met, err)) ||
+        (aggregate && lev_aggregate_parse(aggregate, &agg, err)))
+        return LEV_E_INVALID;
+    for (int k = 0; k < 7; k++)
+        figures[k] = NAN;
+    for (size_t i = 0; i < n; i++)
+        before[i] = after[i] = NAN;
+    lev_param_set *ps = calloc(1, sizeof *ps);
+    lev_vehicle *vx = malloc(sizeof *vx);
+    lev_model *m = malloc(sizeof *m);
+    lev_trip_result *res = calloc(n, sizeof *res);
+    unsigned char *use = calloc(n, 1), *train = calloc(n, 1);
+    double *vals = calloc(n, sizeof *vals);
+    lev_trip *trips = NULL;
+    lev_batch_fit fit;
+    memset(&fit, 0, sizeof fit);
+    int rc = ps && vx && m && res && use && train && vals
+                 ? LEV_OK
+                 : lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    for (int k = 0; !rc && k < nspecs; k++)
+        rc = lev_param_add_bounds(ps, specs[k], v, "--param", err);
+    if (!rc)
+        rc = load_logs(logs, n, mapping, nthreads, &trips, status, errs, err);
+    lev_calib_options co;
+    validate_options(&co, soc0, met);
+    co.aggregate = agg;
+    double x0[LEV_PARAMS_MAX];
+    if (!rc) {
+        for (int k = 0; k < ps->n; k++)
+            x0[k] = ps->p[k].start;
+        rc = lev_param_apply(v, ps, x0, vx, err);
+        if (!rc)
+            rc = lev_model_init(m, vx, err);
+    }
+    size_t ntrain = 0, ntest = 0;
+    if (!rc) {
+        for (size_t i = 0; i < n; i++)
+            use[i] = status[i] == LEV_OK;
+        lev_trips_run(m, trips, n, use, &co, nthreads, res, NULL, NULL, NULL);
+        for (size_t i = 0; i < n; i++) {
+            if (!use[i])
+                continue;
+            if (res[i].status) {
+                status[i] = res[i].status;
+                errs[i] = res[i].err;
+                use[i] = 0;
+                continue;
+            }
+            before[i] = res[i].value;
+            train[i] = !is_test[i];
+            ntrain += !is_test[i];
+            ntest += is_test[i] != 0;
+        }
+        if (!ntrain)
+            rc = lev_fail(err, LEV_E_INVALID, "", 0, "",
+                          "no training trip left (every trip is held out or "
+                          "failed)");
+    }
+    if (!rc) {
+        fit.base = v;
+        fit.params = ps;
+        fit.trips = trips;
+        fit.ntrips = n;
+        fit.use = train;
+        fit.opt = co;
+        fit.nthreads = nthreads;
+        rc = lev_batch_fit_init(&fit, err);
+    }
+    lev_fit_result fr;
+    if (!rc) {
+        lev_nm_options nmo;
+        lev_nm_options_default(&nmo);
+        if (max_evals > 0)
+            nmo.max_evals = max_evals;
+        if (starts > 0)
+            nmo.starts = starts;
+        rc = lev_fit_nelder_mead(ps, lev_batch_fit_objective, &fit, &nmo, &fr, err);
+    }
+    if (!rc) {
+        rc = lev_param_apply(v, ps, fr.x, vx, err);
+        if (!rc)
+            rc = lev_model_init(m, vx, err);
+    }
+    if (!rc) {
+        lev_trips_run(m, trips, n, use, &co, nthreads, res, NULL, NULL, NULL);
+        for (size_t i = 0; i < n; i++)
+            if (use[i] && !res[i].status)
+                after[i] = res[i].value;
+        for (int k = 0; k < ps->n; k++) {
+            x[k] = fr.x[k];
+            at_bound[k] = fr.at_bound[k];
+        }
+        /* the aggregates over each block, before and after */
+        for (int pass = 0; pass < 2; pass++)
+            for (int when = 0; when < 2; when++) {
+                for (size_t i = 0; i < n; i++)
+                    vals[i] = use[i] && (is_test[i] != 0) == pass
+                                  ? (when ? after[i] : before[i])
+                                  : NAN;
+                figures[2 * pass + when] =
+                    pass && !ntest ? NAN
+                                   : lev_aggregate_values(vals, n, agg);
+            }
+        figures[4] = fr.f;
+        figures[5] = fr.evals;
+        figures[6] = fr.converged;
+    }
+    lev_batch_fit_free(&fit);
+    free_trips(trips, n);
+    free(ps);
+    free(vx);
+    free(m);
+    free(res);
+    free(use);
+    free(train);
+    free(vals);
+    return rc;
+}

@@ -249,3 +249,110 @@ const char *lev_soc0_source_name(int source)
     static const char *const SRC[] = {"auto", "log", "voltage", "given"};
     return SRC[source & 3];
 }
+
+/* ---- the range test ------------------------------------------------------ */
+
+#include "levsim/procedure.h"
+
+#define LEV_RANGE_FIELDS(X)                                                   \
+    X("range_km", r->range_km)                                                \
+    X("cycles", r->cycles)                                                    \
+    X("cycles_complete", (double)r->cycles_complete)                          \
+    X("stop_time_s", r->stop_time_s)                                          \
+    X("soc_end", r->soc_end)                                                  \
+    X("charge_Ah", r->charge_Ah)                                              \
+    X("battery_Wh", r->battery_Wh)                                            \
+    X("battery_Wh_per_km", r->battery_Wh_per_km)                              \
+    X("recharge_current_A", r->recharge_current_A)                            \
+    X("recharge_time_h", r->recharge_time_h)                                  \
+    X("recharge_battery_Wh", r->recharge_battery_Wh)                          \
+    X("recharge_battery_loss_Wh", r->recharge_loss_Wh)                        \
+    X("charger_eff", o->charger_eff)                                          \
+    X("charger_loss_Wh", r->charger_loss_Wh)                                  \
+    X("mains_Wh", r->mains_Wh)                                                \
+    X("mains_Wh_per_km", r->mains_Wh_per_km)                                  \
+    X("outside_band_first_cycle_s", r->outside_first_cycle_s)                 \
+    X("band_kmh", o->band_speed_mps * 3.6)                                    \
+    X("band_s", o->band_time_s)                                               \
+    X("excursion_max_s", o->excursion_max_s)                                  \
+    X("strict", (double)o->strict)                                            \
+    X("cycle_distance_km", g->distance_m / 1000.0)                            \
+    X("energy_request_no_regen_kJ", g->energy_no_regen_J / 1000.0)            \
+    X("energy_request_full_regen_kJ", g->energy_full_regen_J / 1000.0)        \
+    X("peak_power_request_kW", g->peak_power_W / 1000.0)                      \
+    X("soc_a", g->soc_start[0])                                               \
+    X("soc_a_charge_Ah", g->charge_Ah[0])                                     \
+    X("soc_a_delta_soc", g->delta_soc[0])                                     \
+    X("soc_a_range_km", g->range_km[0])                                       \
+    X("soc_b", g->soc_start[1])                                               \
+    X("soc_b_charge_Ah", g->charge_Ah[1])                                     \
+    X("soc_b_delta_soc", g->delta_soc[1])                                     \
+    X("soc_b_range_km", g->range_km[1])                                       \
+    X("mean_range_km", g->range_mean_km)
+
+static const char *const RANGE_NAMES[] = {LEV_RANGE_FIELDS(NAME_OF)};
+#define RANGE_COUNT ((int)(sizeof RANGE_NAMES / sizeof *RANGE_NAMES))
+
+int lev_range_key_count(void)
+{
+    return RANGE_COUNT;
+}
+
+const char *lev_range_key(int index)
+{
+    return index >= 0 && index < RANGE_COUNT ? RANGE_NAMES[index] : NULL;
+}
+
+int lev_range_values(const lev_range_result *r, const lev_energy_figures *g,
+                     const lev_range_options *o, double *values, int n)
+{
+    if (!r || !g || !o || !values)
+        return LEV_E_INVALID;
+    if (n < RANGE_COUNT)
+        return LEV_E_RANGE;
+    int i = 0;
+#define VALUE_OF(name, expr) values[i++] = (expr);
+    LEV_RANGE_FIELDS(VALUE_OF)
+#undef VALUE_OF
+    return LEV_OK;
+}
+
+#define LEV_RANGE_ROW_FIELDS(X)                                               \
+    X("repetition", (double)w->index)                                         \
+    X("complete", (double)w->complete)                                        \
+    X("soc_start", w->soc_start)                                              \
+    X("soc_end", w->soc_end)                                                  \
+    X("distance_km", w->distance_m / 1000.0)                                  \
+    X("charge_Ah", w->charge_Ah)                                              \
+    X("battery_Wh", w->battery_Wh)                                            \
+    X("internal_Wh", w->internal_Wh)                                          \
+    X("battery_Wh_per_km", w->Wh_per_km)                                      \
+    X("internal_Wh_per_km", w->internal_Wh_per_km)                            \
+    X("Ah_per_km", w->Ah_per_km)                                              \
+    X("outside_band_s", w->outside_band_s)
+
+static const char *const ROW_NAMES[] = {LEV_RANGE_ROW_FIELDS(NAME_OF)};
+#define ROW_COUNT ((int)(sizeof ROW_NAMES / sizeof *ROW_NAMES))
+
+int lev_range_row_key_count(void)
+{
+    return ROW_COUNT;
+}
+
+const char *lev_range_row_key(int index)
+{
+    return index >= 0 && index < ROW_COUNT ? ROW_NAMES[index] : NULL;
+}
+
+int lev_range_row_values(const lev_range_cycle *w, double *values, int n)
+{
+    if (!w || !values)
+        return LEV_E_INVALID;
+    if (n < ROW_COUNT)
+        return LEV_E_RANGE;
+    int i = 0;
+#define VALUE_OF(name, expr) values[i++] = (expr);
+    LEV_RANGE_ROW_FIELDS(VALUE_OF)
+#undef VALUE_OF
+    return LEV_OK;
+}

@@ -270,3 +270,59 @@ out:
     free(ref);
     return status;
 }
+
+int lev_range_run(const lev_vehicle *v, const lev_cycle *c, double soc0,
+                  double band_kmh, double band_s, double excursion_max_s,
+                  int strict, int max_cycles, double charger_eff,
+                  double charge_current_A, double *values, double *rows,
+                  size_t rows_cap, size_t *nrows, int *stop_reason,
+                  lev_error *err)
+{
+    if (!v || !c || !values || !nrows || !stop_reason || (rows_cap && !rows))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "",
+                        "lev_range_run: no vehicle, cycle or outputs");
+    lev_range_options opt;
+    lev_range_options_default(&opt);
+    const lev_range_options *o = &opt;
+    if (!isnan(soc0))
+        opt.soc0 = soc0;
+    if (!isnan(band_kmh))
+        opt.band_speed_mps = band_kmh / 3.6;
+    if (!isnan(band_s))
+        opt.band_time_s = band_s;
+    if (!isnan(excursion_max_s))
+        opt.excursion_max_s = excursion_max_s;
+    opt.strict = strict;
+    if (max_cycles > 0)
+        opt.max_cycles = max_cycles;
+    if (!isnan(charger_eff))
+        opt.charger_eff = charger_eff;
+    if (!isnan(charge_current_A))
+        opt.charge_current_A = charge_current_A;
+    *nrows = 0;
+    lev_model *m = malloc(sizeof *m);
+    lev_range_cycle *w = calloc(rows_cap ? rows_cap : 1, sizeof *w);
+    if (!m || !w) {
+        free(m);
+        free(w);
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    }
+    lev_energy_figures g;
+    lev_range_result r;
+    int st = lev_model_init(m, v, err);
+    if (!st)
+        st = lev_energy_figures_compute(m, c, 1.0, 0.1, &g, err);
+    if (!st)
+        st = lev_range_test(m, c, o, w, rows_cap, NULL, NULL, &r, err);
+    if (!st) {
+        *stop_reason = r.stop_reason;
+        lev_range_values(&r, &g, o, values, lev_range_key_count());
+        int nk = lev_range_row_key_count();
+        *nrows = r.rows < rows_cap ? r.rows : rows_cap;
+        for (size_t k = 0; k < *nrows; k++)
+            lev_range_row_values(&w[k], rows + k * (size_t)nk, nk);
+    }
+    free(m);
+    free(w);
+    return st;
+}

@@ -214,6 +214,22 @@ int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
                    double *values, int *status, int *load_status,
                    lev_error *load_errs, lev_error *err);
 
+/* levsim fit in one call: the parameters "KEY=LO:HI[:START]" (specs)
+ * fitted by Nelder-Mead (starts, max_evals per start; <= 0: the defaults)
+ * on the trips with is_test[i] == 0, judged on the others.  Outputs: x and
+ * at_bound per parameter; before and after, each trip's metric at the
+ * start and at the fit (NAN for a trip that failed: status, errs);
+ * figures[0..7) = training aggregate before, after, held-out aggregate
+ * before, after (NAN without held-out trips), the objective, evaluations,
+ * converged (1/0). */
+int lev_fit_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                 const char *mapping, const char *const *specs, int nspecs,
+                 const char *metric, const char *aggregate,
+                 const unsigned char *is_test, int starts, int max_evals,
+                 double soc0, int nthreads, double *x, int *at_bound,
+                 double *before, double *after, int *status, lev_error *errs,
+                 double *figures, lev_error *err);
+
 #if defined(__GNUC__)
 #pragma GCC visibility pop
 #endif

@@ -133,6 +133,32 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
                    size_t rows_cap, lev_step_callback cb, void *user,
                    lev_range_result *res, lev_error *err);
 
+/* The range test's results as named numbers: the keys of `levsim range
+ * --json` after vehicle, cycle and stop_reason (lev_range_stop_name), in
+ * its order and units, from the test, the energy figures (SOC 1 and 0.1)
+ * and the options; and a repetition's row as `--table` writes it.  Errors:
+ * NULL (LEV_E_INVALID), n below the count (LEV_E_RANGE). */
+int lev_range_key_count(void);
+const char *lev_range_key(int index);
+int lev_range_values(const lev_range_result *r, const lev_energy_figures *g,
+                     const lev_range_options *o, double *values, int n);
+int lev_range_row_key_count(void);
+const char *lev_range_row_key(int index);
+int lev_range_row_values(const lev_range_cycle *w, double *values, int n);
+
+/* levsim range in one call (for bindings): the test of v on c with the
+ * options given as numbers (NAN, and max_cycles <= 0: the default; band in
+ * km/h) and the energy figures at SOC 1 and 0.1;
+ * values[0 .. lev_range_key_count()) as lev_range_values, rows[k *
+ * lev_range_row_key_count() + j] for the first *nrows repetitions (at most
+ * rows_cap), the stop reason (lev_range_stop). */
+int lev_range_run(const lev_vehicle *v, const lev_cycle *c, double soc0,
+                  double band_kmh, double band_s, double excursion_max_s,
+                  int strict, int max_cycles, double charger_eff,
+                  double charge_current_A, double *values, double *rows,
+                  size_t rows_cap, size_t *nrows, int *stop_reason,
+                  lev_error *err);
+
 #if defined(__GNUC__)
 #pragma GCC visibility pop
 #endif

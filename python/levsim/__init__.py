@@ -29,7 +29,8 @@ __all__ = [
     "Error", "InvalidValue", "ParseError", "FileError", "OutOfMemory",
     "UnknownName", "Depleted", "OutOfRange", "AbiMismatch",
     "Vehicle", "Cycle", "Result", "Stepper", "run", "validate", "sweep",
-    "SweepResult", "presets", "cycles",
+    "SweepResult", "range_test", "RangeResult", "fit", "FitResult",
+    "presets", "cycles",
     "version", "STEP_DTYPE", "SUMMARY_KEYS",
 ]
 
@@ -695,3 +696,148 @@ def sweep(vehicle, logs, params, mapping=None, metric=None, soc0=None,
     return SweepResult(list(params), x.reshape(nc, npar)[:, :len(specs)],
                        values[: nc * n].reshape(nc, n), status[: nc * n].reshape(nc, n),
                        [_stem(p) for p in paths], metric or "soc-final")
+
+
+# ---- the range test ---------------------------------------------------------
+
+RANGE_KEYS = tuple(_text(lib.lev_range_key(i)) for i in range(lib.lev_range_key_count()))
+RANGE_ROW_KEYS = tuple(_text(lib.lev_range_row_key(i))
+                       for i in range(lib.lev_range_row_key_count()))
+
+
+class RangeResult:
+    """The range test: .summary (the keys of `levsim range --json`, None
+    where it writes null), .rows (a dict of numpy columns, one entry per
+    repetition, the columns of --table; .rows_df() as a DataFrame)."""
+
+    def __init__(self, summary, rows):
+        self.summary, self.rows = summary, rows
+
+    def rows_df(self):
+        import pandas as pd
+        return pd.DataFrame(self.rows)
+
+    def __repr__(self):
+        s = self.summary
+        return "levsim.RangeResult(%s on %s: %.1f km, %s)" % (
+            s["vehicle"], s["cycle"], s["range_km"] or float("nan"), s["stop_reason"])
+
+
+def range_test(vehicle="quadricycle", cycle="WMTC_PART1_REDUCED", soc0=None,
+               band_kmh=None, band_s=None, excursion_s=None, strict=False,
+               max_cycles=10000, charger_eff=None, charge_current_A=None,
+               wmtc=False, set=None, dt=1.0):
+    """The repeat-until-depleted range and energy test (levsim range): the
+    cycle driven again and again from soc0 until the vehicle can no longer
+    follow it or the battery is at its floor.  wmtc=True takes the WMTC's
+    tolerances (3.2 km/h, 1 s, excursions under 2 s)."""
+    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
+    if wmtc:
+        band_kmh, band_s, excursion_s = 3.2, 1.0, 1.999
+    nan = math.nan
+    nk, nr = len(RANGE_KEYS), len(RANGE_ROW_KEYS)
+    cap = int(max_cycles)
+    vals = np.full(nk, np.nan)
+    rows = np.full(max(1, cap) * nr, np.nan)
+    nrows = ffi.new("size_t *")
+    stop = ffi.new("int *")
+    err = _err()
+    f = lambda x: nan if x is None else float(x)  # noqa: E731
+    _check(lib.lev_range_run(v._v, c._c, f(soc0), f(band_kmh), f(band_s),
+                             f(excursion_s), 1 if strict else 0, cap, f(charger_eff),
+                             f(charge_current_A), ffi.from_buffer("double[]", vals),
+                             ffi.from_buffer("double[]", rows), cap, nrows, stop, err),
+           err)
+    summary = {"levsim_version": _VERSION, "vehicle": v.name, "cycle": c.name,
+               "stop_reason": _text(lib.lev_range_stop_name(stop[0]))}
+    for k, key in enumerate(RANGE_KEYS):
+        summary[key] = float(vals[k]) if math.isfinite(vals[k]) else None
+    r = rows[: nrows[0] * nr].reshape(nrows[0], nr)
+    cols = {key: r[:, j].copy() for j, key in enumerate(RANGE_ROW_KEYS)}
+    for key in ("repetition", "complete"):
+        cols[key] = cols[key].astype(int)
+    return RangeResult(summary, cols)
+
+
+# ---- a fit ----------------------------------------------------------------------
+
+
+class FitResult:
+    """A fit: .x ({key: fitted value}), .at_bound ({key: bool}), .train and
+    .test ({"before": aggregate, "after": aggregate}), .trips (a dict of
+    columns: trip, role, status, message, before, after), .evaluations,
+    .converged, .objective."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def __repr__(self):
+        return "levsim.FitResult(%s; held out %.4g -> %.4g)" % (
+            ", ".join("%s=%.6g" % kv for kv in self.x.items()),
+            self.test["before"], self.test["after"])
+
+
+def fit(vehicle, logs, params, mapping=None, metric=None, aggregate="rms",
+        test=None, test_fraction=0.3, split="block", seed=1, starts=1,
+        max_evals=None, soc0=None, threads=None, set=None):
+    """Fits params ({"section.key": (lo, hi) or (lo, hi, start)}) on the
+    training trips and reports the held-out ones (levsim fit).  The held-out
+    trips are `test` (booleans or indices), else a split of the logs:
+    split="block" (the last test_fraction of them, in order) or "random"
+    (seeded)."""
+    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    paths, keep, arr = _logs(logs)
+    n = len(paths)
+    err = _err()
+    is_test = ffi.new("unsigned char[]", max(1, n))
+    if test is not None:
+        t = list(test)
+        if len(t) == n and all(isinstance(b, (bool, np.bool_)) for b in t):
+            for i, b in enumerate(t):
+                is_test[i] = 1 if b else 0
+        else:
+            for i in t:
+                is_test[int(i)] = 1
+    elif split == "block":
+        _check(lib.lev_split_trips_block(n, float(test_fraction), is_test, err), err)
+    elif split == "random":
+        _check(lib.lev_split_trips(n, float(test_fraction), int(seed), is_test, err), err)
+    else:
+        raise ValueError("fit(): split is 'block' or 'random', not %r" % (split,))
+    specs = []
+    for key, b in params.items():
+        if isinstance(b, str):
+            specs.append("%s=%s" % (key, b))
+        else:
+            specs.append("%s=%s" % (key, ":".join(repr(float(x)) for x in b)))
+    keep_s = [ffi.new("char[]", s_.encode()) for s_ in specs]
+    sarr = ffi.new("const char *[]", keep_s)
+    npar = len(specs)
+    x = ffi.new("double[]", max(1, npar))
+    at_bound = ffi.new("int[]", max(1, npar))
+    before, after = np.full(max(1, n), np.nan), np.full(max(1, n), np.nan)
+    status = ffi.new("int[]", max(1, n))
+    errs = ffi.new("lev_error[]", max(1, n))
+    figs = np.full(7, np.nan)
+    _check(lib.lev_fit_logs(v._v, arr, n, ffi.NULL if mapping is None else _enc(mapping),
+                            sarr, npar, ffi.NULL if metric is None else metric.encode(),
+                            aggregate.encode(), is_test, int(starts),
+                            0 if max_evals is None else int(max_evals),
+                            math.nan if soc0 is None else float(soc0), _threads(threads),
+                            x, at_bound, ffi.from_buffer("double[]", before),
+                            ffi.from_buffer("double[]", after), status, errs,
+                            ffi.from_buffer("double[]", figs), err), err)
+    keys = list(params)
+    trips = {"trip": [_stem(p) for p in paths],
+             "role": ["test" if is_test[i] else "train" for i in range(n)],
+             "status": ["ok" if status[i] == 0 else "failed" for i in range(n)],
+             "message": ["" if status[i] == 0 else _text(errs[i].message) for i in range(n)],
+             "before": before[:n].copy(), "after": after[:n].copy()}
+    return FitResult(x={k: x[j] for j, k in enumerate(keys)},
+                     at_bound={k: bool(at_bound[j]) for j, k in enumerate(keys)},
+                     train={"before": float(figs[0]), "after": float(figs[1])},
+                     test={"before": float(figs[2]), "after": float(figs[3])},
+                     objective=float(figs[4]), evaluations=int(figs[5]),
+                     converged=bool(figs[6]), trips=trips,
+                     metric=metric or "soc-final", aggregate=aggregate)

@@ -125,6 +125,28 @@ int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
                    const char *metric, double soc0, int nthreads, double *x,
                    double *values, int *status, int *load_status,
                    lev_error *load_errs, lev_error *err);
+int lev_range_key_count(void);
+const char *lev_range_key(int index);
+int lev_range_row_key_count(void);
+const char *lev_range_row_key(int index);
+const char *lev_range_stop_name(int stop);
+int lev_range_run(const lev_vehicle *v, const lev_cycle *c, double soc0,
+                  double band_kmh, double band_s, double excursion_max_s,
+                  int strict, int max_cycles, double charger_eff,
+                  double charge_current_A, double *values, double *rows,
+                  size_t rows_cap, size_t *nrows, int *stop_reason,
+                  lev_error *err);
+int lev_split_trips(size_t n, double test_fraction, unsigned long long seed,
+                    unsigned char *is_test, lev_error *err);
+int lev_split_trips_block(size_t n, double test_fraction, unsigned char *is_test,
+                          lev_error *err);
+int lev_fit_logs(const lev_vehicle *v, const char *const *logs, size_t n,
+                 const char *mapping, const char *const *specs, int nspecs,
+                 const char *metric, const char *aggregate,
+                 const unsigned char *is_test, int starts, int max_evals,
+                 double soc0, int nthreads, double *x, int *at_bound,
+                 double *before, double *after, int *status, lev_error *errs,
+                 double *figures, lev_error *err);
 int lev_step_field_count(void);
 int lev_step_field(int index, const char **name, size_t *offset,
                    int *is_unsigned);

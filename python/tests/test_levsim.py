@@ -239,3 +239,42 @@ def test_sweep_equals_cli(tmp_path):
         levsim.sweep("twizy", TWIZY_LOGS, {"vehicle.mass": [1, 2]}, mapping=LOGS / "twizy.map")
     with pytest.raises(levsim.FileError):
         levsim.sweep("twizy", [str(tmp_path / "gone.csv")], {"aux.power_W": [1]})
+
+
+def test_range_test_equals_cli(tmp_path):
+    for args, kw in (([], {}), (["--vehicle", "twizy", "--cycle", "ECE15", "--wmtc"],
+                                {"vehicle": "twizy", "cycle": "ECE15", "wmtc": True})):
+        r = levsim.range_test(**kw)
+        js, tab = tmp_path / "r.json", tmp_path / "t.csv"
+        subprocess.run([LEVSIM_CLI, "range", "--quiet", "--json", str(js), "--table",
+                        str(tab)] + args, check=True, stdout=subprocess.DEVNULL)
+        want = json.loads(js.read_text())
+        same_as_json(r.summary, want)
+        import csv as csvmod
+        rows = list(csvmod.DictReader(open(tab)))
+        assert len(rows) == len(r.rows["repetition"]) > 3
+        for k in levsim.RANGE_ROW_KEYS:
+            assert [float("%.10g" % x) for x in r.rows[k]] == [float(row[k]) for row in rows], k
+    with pytest.raises(levsim.InvalidValue):
+        levsim.range_test(soc0=2.0)
+
+
+def test_fit_equals_cli():
+    logs = [str(p) for p in sorted((REPO / ".." / "shared" / "data" / "logs" /
+                                    "bev_changchun").glob("trip_00*.csv"))]
+    if len(logs) < 5:  # the shared logs are not in every checkout
+        logs = [str(LOGS / "changchun_trip_022.csv")] * 4
+    f = levsim.fit("changchun", logs, {"vehicle.road_A_N": (100, 400)},
+                   mapping=LOGS / "changchun.map", metric="energy", test_fraction=0.3)
+    p = subprocess.run([LEVSIM_CLI, "fit", "--vehicle", "changchun", "--mapping",
+                        str(LOGS / "changchun.map"), "--metric", "energy",
+                        "--param", "vehicle.road_A_N=100:400", "--test-fraction", "0.3",
+                        "--split", "block"] + logs, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "--set vehicle.road_A_N=%.10g" % f.x["vehicle.road_A_N"] in p.stdout
+    assert "held-out (test) rms error after the fit: %.3f" % f.test["after"] in p.stdout
+    assert f.trips["role"][-1] == "test" and f.trips["role"][0] == "train"
+    assert not f.at_bound["vehicle.road_A_N"] and f.converged
+    with pytest.raises(levsim.InvalidValue):
+        levsim.fit("changchun", logs, {"vehicle.road_A_N": (400, 100)},
+                   mapping=LOGS / "changchun.map")
