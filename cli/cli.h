@@ -3,6 +3,7 @@
 #define LEVSIM_CLI_H
 
 #include "levsim/levsim.h"
+#include "levsim/procedure.h"
 
 #include <stdio.h>
 
@@ -107,6 +108,9 @@ void cli_json_string(FILE *f, const char *s);
 int cli_stdout_check(void);
 
 int write_steps_csv(const char *path, const lev_step *steps, size_t n);
+/* The range test's repetitions (levsim range --table, the report's
+ * range_table.csv): the columns of lev_range_row_key. */
+int write_range_table_csv(const char *path, const lev_range_cycle *rows, size_t n);
 int write_summary_json(const char *path, const lev_vehicle *v,
                        const lev_cycle *c, const lev_summary *s,
                        const lev_run_options *o, int status);

@@ -147,25 +147,6 @@ static void print_range(FILE *f, const lev_range_result *r,
         fprintf(f, "  (every %zu-th repetition shown; --table writes all)\n", every);
 }
 
-static int write_table(const char *path, const lev_range_cycle *rows, size_t n)
-{
-    cli_out o;
-    if (cli_out_open(&o, path))
-        return -1;
-    int nk = lev_range_row_key_count();
-    double vals[32];
-    for (int k = 0; k < nk; k++)
-        fprintf(o.f, "%s%s", k ? "," : "", lev_range_row_key(k));
-    fputc('\n', o.f);
-    for (size_t r = 0; r < n && nk <= 32; r++) {
-        lev_range_row_values(&rows[r], vals, 32);
-        for (int k = 0; k < nk; k++)
-            fprintf(o.f, k < 2 ? "%s%.0f" : "%s%.10g", k ? "," : "", vals[k]);
-        fputc('\n', o.f);
-    }
-    return cli_out_close(&o);
-}
-
 static void jnum(FILE *f, const char *k, double x, const char *end)
 {
     if (isfinite(x))
@@ -452,7 +433,7 @@ int cmd_range(int argc, char **argv)
         if (!rc)
             rc = EXIT_INPUT;
     }
-    if (table && write_table(table, rows, res.rows))
+    if (table && write_range_table_csv(table, rows, res.rows))
         rc = EXIT_OUTPUT;
 done:
     free(rows);

@@ -139,25 +139,6 @@ static int join(char *buf, size_t size, const char *dir, const char *name)
     return 0;
 }
 
-static int write_reps(const char *path, const lev_range_cycle *rows, size_t n)
-{
-    cli_out o;
-    if (cli_out_open(&o, path))
-        return -1;
-    fputs("repetition,complete,soc_start,soc_end,distance_km,charge_Ah,"
-          "battery_Wh,internal_Wh,battery_Wh_per_km,internal_Wh_per_km,"
-          "Ah_per_km,outside_band_s\n", o.f);
-    for (size_t k = 0; k < n; k++) {
-        const lev_range_cycle *w = &rows[k];
-        fprintf(o.f, "%d,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,"
-                "%.10g,%.10g\n", w->index, w->complete, w->soc_start, w->soc_end,
-                w->distance_m / 1000.0, w->charge_Ah, w->battery_Wh,
-                w->internal_Wh, w->Wh_per_km, w->internal_Wh_per_km,
-                w->Ah_per_km, w->outside_band_s);
-    }
-    return cli_out_close(&o);
-}
-
 static int write_summary_txt(const char *path, const plot_job *j)
 {
     cli_out o;
@@ -658,7 +639,7 @@ int cmd_report(int argc, char **argv)
                write_summary_txt(path, &job);
         if (!no_range)
             bad |= join(path, sizeof path, dir, "range.csv") ||
-                   write_reps(path, job.reps, job.range.rows);
+                   write_range_table_csv(path, job.reps, job.range.rows);
         if (job.have_log)
             bad |= join(path, sizeof path, dir, "log_cycle.csv") ||
                    cli_write_cycle_csv(path, job.log_res.q[LEV_LOG_TIME],

@@ -529,6 +529,25 @@ static void jstr(FILE *f, const char *key, const char *s)
     fputs(",\n", f);
 }
 
+int write_range_table_csv(const char *path, const lev_range_cycle *rows, size_t n)
+{
+    cli_out o;
+    if (cli_out_open(&o, path))
+        return -1;
+    int nk = lev_range_row_key_count();
+    double vals[32];
+    for (int k = 0; k < nk; k++)
+        fprintf(o.f, "%s%s", k ? "," : "", lev_range_row_key(k));
+    fputc('\n', o.f);
+    for (size_t r = 0; r < n && nk <= 32; r++) {
+        lev_range_row_values(&rows[r], vals, 32);
+        for (int k = 0; k < nk; k++)
+            fprintf(o.f, k < 2 ? "%s%.0f" : "%s%.10g", k ? "," : "", vals[k]);
+        fputc('\n', o.f);
+    }
+    return cli_out_close(&o);
+}
+
 int write_summary_json(const char *path, const lev_vehicle *v,
                        const lev_cycle *c, const lev_summary *s,
                        const lev_run_options *o, int status)
