@@ -86,18 +86,19 @@
     X("depleted_time_s", s->depleted ? s->depleted_time_s : NAN)
 
 #define NAME_OF(name, expr) name,
-static const char *const SUMMARY_NAMES[] = {LEV_SUMMARY_FIELDS(NAME_OF)};
-#define SUMMARY_COUNT ((int)(sizeof SUMMARY_NAMES / sizeof *SUMMARY_NAMES))
 
-int lev_summary_key_count(void)
-{
-    return SUMMARY_COUNT;
-}
+/* The names of one table of fields, its count and its two lookups:
+ * PREFIX_key_count() and PREFIX_key(index) (NULL outside). */
+#define FIELD_NAMES(PREFIX, NAMES, COUNT, LIST)                               \
+    static const char *const NAMES[] = {LIST(NAME_OF)};                       \
+    enum { COUNT = (int)(sizeof NAMES / sizeof *NAMES) };                     \
+    int PREFIX##_key_count(void) { return COUNT; }                            \
+    const char *PREFIX##_key(int index)                                       \
+    {                                                                         \
+        return index >= 0 && index < COUNT ? NAMES[index] : NULL;             \
+    }
 
-const char *lev_summary_key(int index)
-{
-    return index >= 0 && index < SUMMARY_COUNT ? SUMMARY_NAMES[index] : NULL;
-}
+FIELD_NAMES(lev_summary, SUMMARY_NAMES, SUMMARY_COUNT, LEV_SUMMARY_FIELDS)
 
 int lev_summary_values(const lev_summary *s, const lev_vehicle *v,
                        const lev_cycle *c, const lev_run_options *o,
@@ -215,20 +216,8 @@ int lev_step_field(int index, const char **name, size_t *offset,
 
 #define STATE_E(which, k) (v->has_power ? v->e_state_##which##_J[k] / 3.6e6 : NAN)
 
-static const char *const VALIDATION_NAMES[] = {LEV_VALIDATION_FIELDS(NAME_OF)};
-#define VALIDATION_COUNT \
-    ((int)(sizeof VALIDATION_NAMES / sizeof *VALIDATION_NAMES))
-
-int lev_validation_key_count(void)
-{
-    return VALIDATION_COUNT;
-}
-
-const char *lev_validation_key(int index)
-{
-    return index >= 0 && index < VALIDATION_COUNT ? VALIDATION_NAMES[index]
-                                                  : NULL;
-}
+FIELD_NAMES(lev_validation, VALIDATION_NAMES, VALIDATION_COUNT,
+            LEV_VALIDATION_FIELDS)
 
 int lev_validation_values(const lev_validation *v, int thermal,
                           double *values, int n)
@@ -290,18 +279,7 @@ const char *lev_soc0_source_name(int source)
     X("soc_b_range_km", g->range_km[1])                                       \
     X("mean_range_km", g->range_mean_km)
 
-static const char *const RANGE_NAMES[] = {LEV_RANGE_FIELDS(NAME_OF)};
-#define RANGE_COUNT ((int)(sizeof RANGE_NAMES / sizeof *RANGE_NAMES))
-
-int lev_range_key_count(void)
-{
-    return RANGE_COUNT;
-}
-
-const char *lev_range_key(int index)
-{
-    return index >= 0 && index < RANGE_COUNT ? RANGE_NAMES[index] : NULL;
-}
+FIELD_NAMES(lev_range, RANGE_NAMES, RANGE_COUNT, LEV_RANGE_FIELDS)
 
 int lev_range_values(const lev_range_result *r, const lev_energy_figures *g,
                      const lev_range_options *o, double *values, int n)
@@ -331,18 +309,7 @@ int lev_range_values(const lev_range_result *r, const lev_energy_figures *g,
     X("Ah_per_km", w->Ah_per_km)                                              \
     X("outside_band_s", w->outside_band_s)
 
-static const char *const ROW_NAMES[] = {LEV_RANGE_ROW_FIELDS(NAME_OF)};
-#define ROW_COUNT ((int)(sizeof ROW_NAMES / sizeof *ROW_NAMES))
-
-int lev_range_row_key_count(void)
-{
-    return ROW_COUNT;
-}
-
-const char *lev_range_row_key(int index)
-{
-    return index >= 0 && index < ROW_COUNT ? ROW_NAMES[index] : NULL;
-}
+FIELD_NAMES(lev_range_row, ROW_NAMES, ROW_COUNT, LEV_RANGE_ROW_FIELDS)
 
 int lev_range_row_values(const lev_range_cycle *w, double *values, int n)
 {
