@@ -70,19 +70,20 @@ def overhead():
           % (1e6 * t_names, 100 * (t_names / t_cf - 1)))
 
 
-def fleet():
+def fleet(dt=1.0):
     import levsim.fleet as F
     from dask.distributed import Client, LocalCluster
     cycles = ["ECE15", "EUDC", "UDDS", "WMTC_PART1", "HWFET", "ARTEMIS_URBAN",
               "NEDC", "WLTC_CLASS1"]
-    jobs = [{"vehicle": v, "cycle": c, "set.aux.power_W": a, "set.vehicle.rolling_coef": k}
+    jobs = [{"vehicle": v, "cycle": c, "dt": dt, "set.aux.power_W": a,
+             "set.vehicle.rolling_coef": k}
             for v in levsim.presets() for c in cycles for a in (0, 100, 200, 300, 400)
             for k in (0.005, 0.008, 0.011, 0.014, 0.017)]
     t = time.perf_counter()
     ref = F.serial(jobs)
     t_serial = time.perf_counter() - t
     steps = sum(r["steps"] for r in ref)
-    print("%d jobs, %d simulated steps" % (len(jobs), steps))
+    print("%d jobs at a %g s step, %d simulated steps" % (len(jobs), dt, steps))
     print("  serial, this process      %7.2f s  %8.0f jobs/s  %6.2f M steps/s"
           % (t_serial, len(jobs) / t_serial, steps / t_serial / 1e6))
     for nw in (1, 2):
@@ -108,4 +109,5 @@ if __name__ == "__main__":
     if what in ("overhead", "all"):
         overhead()
     if what in ("fleet", "all"):
-        fleet()
+        fleet(1.0)
+        fleet(0.1)

@@ -108,7 +108,7 @@ def run_job(job, row=1):
             c = levsim.Cycle.from_log(str(job["log"]),
                                       None if _blank(mapping) else str(mapping))
         else:
-            c = levsim.Cycle(str(job["cycle"]), dt=dt)
+            c = levsim._named_cycle(str(job["cycle"]), dt)
         r = levsim.run(v, c, soc0=soc0, steps=False)
         out.update(r.summary)
         out["job"] = row if _blank(key) else key
