@@ -107,6 +107,9 @@ void cli_json_string(FILE *f, const char *s);
 /* Flushes standard output; 0, or -1 after a message naming the error. */
 int cli_stdout_check(void);
 
+/* x as "%.10g" writes it (lev_format_double: the same bytes, faster). */
+void cli_put_g10(FILE *f, double x);
+
 int write_steps_csv(const char *path, const lev_step *steps, size_t n);
 /* The range test's repetitions (levsim range --table, the report's
  * range_table.csv): the columns of lev_range_row_key. */

@@ -149,8 +149,11 @@ static void print_range(FILE *f, const lev_range_result *r,
 
 static void jnum(FILE *f, const char *k, double x, const char *end)
 {
-    if (isfinite(x))
-        fprintf(f, "  \"%s\": %.10g%s\n", k, x, end);
+    if (isfinite(x)) {
+        fprintf(f, "  \"%s\": ", k);
+        cli_put_g10(f, x);
+        fprintf(f, "%s\n", end);
+    }
     else
         fprintf(f, "  \"%s\": null%s\n", k, end);
 }

@@ -98,7 +98,14 @@ void cli_print_filter_report(FILE *f, const char *chain_text,
 void cli_csv_num(FILE *f, double x)
 {
     if (isfinite(x))
-        fprintf(f, "%.10g", x);
+        cli_put_g10(f, x);
+}
+
+void cli_put_g10(FILE *f, double x)
+{
+    char buf[40];
+    size_t n = lev_format_double(x, 10, buf);
+    fwrite(buf, 1, n, f);
 }
 
 int cli_write_cycle_csv(const char *path, const double *time_s,

@@ -411,7 +411,9 @@ static void write_flags(FILE *f, unsigned flags)
     int any = 0;
     for (unsigned b = 0; b < sizeof FLAG_NAMES / sizeof *FLAG_NAMES; b++) {
         if (flags & (1u << b)) {
-            fprintf(f, "%s%s", any ? "|" : "", FLAG_NAMES[b]);
+            if (any)
+                fputc('|', f);
+            fputs(FLAG_NAMES[b], f);
             any = 1;
         }
     }
@@ -421,10 +423,9 @@ static void write_flags(FILE *f, unsigned flags)
  * them, and this is the last line of defence (written as empty). */
 static void num(FILE *f, double x)
 {
+    fputc(',', f);
     if (isfinite(x))
-        fprintf(f, ",%.10g", x);
-    else
-        fputc(',', f);
+        cli_put_g10(f, x);
 }
 
 int write_steps_csv(const char *path, const lev_step *steps, size_t n)
@@ -446,7 +447,7 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
           "current_soc_A,flags\n", f);
     for (size_t i = 0; i < n; i++) {
         const lev_step *s = &steps[i];
-        fprintf(f, "%.10g", s->time_s);
+        cli_put_g10(f, s->time_s);
         const double row[] = {
             s->speed_target_mps, s->speed_mps, s->speed_target_mps * 3.6,
             s->speed_mps * 3.6, s->accel_mps2, s->grade_rad, s->f_roll_N,
@@ -474,8 +475,11 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
 
 static void jnum(FILE *f, const char *key, double x, int last)
 {
-    if (isfinite(x))
-        fprintf(f, "  \"%s\": %.10g%s\n", key, x, last ? "" : ",");
+    if (isfinite(x)) {
+        fprintf(f, "  \"%s\": ", key);
+        cli_put_g10(f, x);
+        fputs(last ? "\n" : ",\n", f);
+    }
     else
         fprintf(f, "  \"%s\": null%s\n", key, last ? "" : ",");
 }

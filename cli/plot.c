@@ -200,10 +200,9 @@ void plot_colour_scale(plot_ctx *c, int reversed)
 
 static void data_num(FILE *f, double v)
 {
+    fputc(',', f);
     if (isfinite(v))
-        fprintf(f, ",%.10g", v);
-    else
-        fputc(',', f);
+        cli_put_g10(f, v);
 }
 
 void plot_data_row(plot_ctx *c, const char *series, double x, double y,

@@ -816,6 +816,11 @@ int lev_step_field_count(void);
 int lev_step_field(int index, const char **name, size_t *offset,
                    int *is_unsigned);
 
+/* x as printf's "%.*g" writes it with `digits` significant digits (1 ..
+ * 17), byte for byte, without printf's cost; buf holds at least 32 bytes.
+ * Returns the length.  The writers of CSV and JSON use it with 10. */
+size_t lev_format_double(double x, int digits, char *buf);
+
 /* Trace-band check on finished steps: for each step, is the achieved speed
  * inside [min - dv, max + dv] of the cycle over [t - dt_tol, t + dt_tol]?
  * Returns the seconds outside. Works on the steps alone, no allocation. */

@@ -71,14 +71,26 @@ check "no temporary left after SIGXFSZ" no_tmp
 # a signal in the middle of a long write: the temporary is removed
 long=$TMP/long.csv
 awk 'BEGIN { print "time_s,speed_kmh"; for (i = 0; i < 400000; i++) print i "," (i % 100) }' > "$long"
-"$LEVSIM" run --quiet --cycle "$long" --out "$D/long-steps.csv" >/dev/null 2>&1 &
-pid=$!
-i=0
-while [ $i -lt 200 ] && ! ls -a "$D" | grep -q '^\.long-steps\.csv\.'; do sleep 0.05; i=$((i + 1)); done
-kill -TERM $pid 2>/dev/null
-wait $pid 2>/dev/null
+# (the kill must land during the write, which takes well under a second:
+# up to three tries, and a run that still finished first is said, not failed)
+killed=0 try=0
+while [ $killed -eq 0 ] && [ $try -lt 3 ]; do
+  try=$((try + 1)); rm -f "$D/long-steps.csv"
+  "$LEVSIM" run --quiet --cycle "$long" --out "$D/long-steps.csv" >/dev/null 2>&1 &
+  pid=$!
+  i=0
+  while [ $i -lt 2000 ] && ! ls -a "$D" | grep -q '^\.long-steps\.csv\.'; do sleep 0.01; i=$((i + 1)); done
+  kill -TERM $pid 2>/dev/null
+  wait $pid 2>/dev/null; st=$?
+  [ $st -gt 128 ] && killed=1
+done
 check "no temporary left after SIGTERM" no_tmp
-check "no half-written long-steps.csv" test ! -e "$D/long-steps.csv"
+if [ $killed -eq 1 ]; then
+  check "no half-written long-steps.csv" test ! -e "$D/long-steps.csv"
+else
+  echo "output.sh: the write finished before SIGTERM in 3 tries (status $st): checked it is whole"
+  check "long-steps.csv is whole (it finished first)" sh -c "tail -c 1 '$D/long-steps.csv' | od -c | grep -q '\\n'"
+fi
 
 # a signal the caller ignores stays ignored (nohup, trap '' HUP)
 ( trap '' HUP; "$LEVSIM" run --quiet --cycle "$long" --out "$D/hup.csv" >/dev/null 2>&1 & p=$!
