@@ -111,6 +111,9 @@ int cli_stdout_check(void);
 void cli_put_g10(FILE *f, double x);
 
 int write_steps_csv(const char *path, const lev_step *steps, size_t n);
+/* Its header and one row, for a writer that streams the steps. */
+void cli_steps_csv_header(FILE *f);
+void cli_steps_csv_row(FILE *f, const lev_step *s);
 /* The range test's repetitions (levsim range --table, the report's
  * range_table.csv): the columns of lev_range_row_key. */
 int write_range_table_csv(const char *path, const lev_range_cycle *rows, size_t n);

@@ -41,6 +41,12 @@ static const char RUN_HELP[] =
     "Exit status: 0 ok; 1 usage; 2 unusable input; 3 the battery reached its\n"
     "SOC floor (summary and files cover the run up to there); 4 output error.\n";
 
+static void stream_step(void *user, size_t index, const lev_step *s)
+{
+    (void)index;
+    cli_steps_csv_row(user, s);
+}
+
 int cmd_run(int argc, char **argv)
 {
     const char *vehicle = NULL, *cycle = NULL, *out = NULL, *json = NULL;
@@ -73,7 +79,8 @@ int cmd_run(int argc, char **argv)
     lev_vehicle_derived derived;
     lev_cycle cyc = {0};
     lev_model *model = malloc(sizeof *model);
-    lev_step *steps = NULL;
+    cli_out steps_out;
+    int have_out = 0;
     lev_summary sum;
     int st = model ? LEV_OK : LEV_E_NOMEM;
     if (!st)
@@ -86,17 +93,25 @@ int cmd_run(int argc, char **argv)
         st = cli_load_cycle(cycle, dt, &cyc, &err);
     if (!st)
         st = lev_model_init(model, &veh, &err);
-    /* the step buffer only when the steps are written */
-    if (!st && out && !(steps = calloc(cyc.n, sizeof *steps)))
-        st = LEV_E_NOMEM;
     if (st) {
         fprintf(stderr, "levsim run: %s\n",
                 err.message[0] ? err.message : lev_status_name(st));
         rc = EXIT_INPUT;
         goto done;
     }
-
-    st = lev_run(model, &cyc, &opts, steps, &sum, &err);
+    /* the steps are written as they are made (memory does not grow with
+     * the cycle), into the output's temporary, renamed at the end */
+    if (out) {
+        if (cli_out_open(&steps_out, out)) {
+            rc = EXIT_OUTPUT;
+            goto done;
+        }
+        have_out = 1;
+        cli_steps_csv_header(steps_out.f);
+    }
+    st = out ? lev_run_stream(model, &cyc, &opts, stream_step, steps_out.f, &sum,
+                              &err)
+             : lev_run(model, &cyc, &opts, NULL, &sum, &err);
     if (st && st != LEV_E_DEPLETED) {
         fprintf(stderr, "levsim run: %s\n", err.message);
         rc = EXIT_INPUT;
@@ -119,8 +134,11 @@ int cmd_run(int argc, char **argv)
                         "%.3g %% of the battery throughput\n", sum.audit_residual_pct);
         rc = EXIT_INPUT;
     }
-    if (out && write_steps_csv(out, steps, sum.steps))
-        rc = EXIT_OUTPUT;
+    if (have_out) {
+        have_out = 0;
+        if (cli_out_close(&steps_out))
+            rc = EXIT_OUTPUT;
+    }
     if (json && write_summary_json(json, &veh, &cyc, &sum, &opts, st))
         rc = EXIT_OUTPUT;
     if (st == LEV_E_DEPLETED) {
@@ -130,7 +148,8 @@ int cmd_run(int argc, char **argv)
     }
 
 done:
-    free(steps);
+    if (have_out)
+        cli_out_abort(&steps_out); /* a failed run leaves no file */
     free(model);
     lev_cycle_free(&cyc);
     return rc;

@@ -428,12 +428,8 @@ static void num(FILE *f, double x)
         cli_put_g10(f, x);
 }
 
-int write_steps_csv(const char *path, const lev_step *steps, size_t n)
+void cli_steps_csv_header(FILE *f)
 {
-    cli_out o;
-    if (cli_out_open(&o, path))
-        return -1;
-    FILE *f = o.f;
     fputs("time_s,speed_target_mps,speed_mps,speed_target_kmh,speed_kmh,"
           "accel_mps2,grade_rad,f_roll_N,f_grade_N,f_aero_N,f_inertia_N,"
           "f_total_N,p_wheel_W,omega_wheel_radps,omega_fd_radps,"
@@ -445,31 +441,42 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
           "loss_motor_W,loss_inverter_W,loss_battery_W,loss_friction_W,"
           "peak_timer_s,ambient_C,battery_temp_C,p_climate_W,heat_to_env_W,"
           "current_soc_A,flags\n", f);
-    for (size_t i = 0; i < n; i++) {
-        const lev_step *s = &steps[i];
-        cli_put_g10(f, s->time_s);
-        const double row[] = {
-            s->speed_target_mps, s->speed_mps, s->speed_target_mps * 3.6,
-            s->speed_mps * 3.6, s->accel_mps2, s->grade_rad, s->f_roll_N,
-            s->f_grade_N, s->f_aero_N, s->f_inertia_N, s->f_total_N,
-            s->p_wheel_W, s->omega_wheel_radps, s->omega_fd_radps,
-            s->omega_motor_radps, s->omega_motor_radps * 30.0 / 3.14159265358979,
-            s->torque_wheel_Nm, s->torque_fd_Nm, s->ratio_gearbox,
-            s->eff_gearbox, s->torque_req_Nm, s->torque_peak_Nm,
-            s->torque_motor_Nm, s->torque_friction_Nm, s->f_friction_N,
-            s->p_motor_mech_W, s->eff_motor, s->p_motor_elec_W, s->p_aux_W,
-            s->p_battery_W, s->p_battery_max_W, s->ocv_V, s->r_ohm,
-            s->current_A, s->voltage_V, s->soc, s->loss_driveline_W,
-            s->loss_motor_W, s->loss_inverter_W, s->loss_battery_W,
-            s->loss_friction_W, s->peak_timer_s, s->ambient_C,
-            s->battery_temp_C, s->p_climate_W, s->heat_to_env_W,
-            s->current_soc_A};
-        for (size_t k = 0; k < sizeof row / sizeof *row; k++)
-            num(f, row[k]);
-        fputc(',', f);
-        write_flags(f, s->flags);
-        fputc('\n', f);
-    }
+}
+
+void cli_steps_csv_row(FILE *f, const lev_step *s)
+{
+    cli_put_g10(f, s->time_s);
+    const double row[] = {
+        s->speed_target_mps, s->speed_mps, s->speed_target_mps * 3.6,
+        s->speed_mps * 3.6, s->accel_mps2, s->grade_rad, s->f_roll_N,
+        s->f_grade_N, s->f_aero_N, s->f_inertia_N, s->f_total_N,
+        s->p_wheel_W, s->omega_wheel_radps, s->omega_fd_radps,
+        s->omega_motor_radps, s->omega_motor_radps * 30.0 / 3.14159265358979,
+        s->torque_wheel_Nm, s->torque_fd_Nm, s->ratio_gearbox,
+        s->eff_gearbox, s->torque_req_Nm, s->torque_peak_Nm,
+        s->torque_motor_Nm, s->torque_friction_Nm, s->f_friction_N,
+        s->p_motor_mech_W, s->eff_motor, s->p_motor_elec_W, s->p_aux_W,
+        s->p_battery_W, s->p_battery_max_W, s->ocv_V, s->r_ohm,
+        s->current_A, s->voltage_V, s->soc, s->loss_driveline_W,
+        s->loss_motor_W, s->loss_inverter_W, s->loss_battery_W,
+        s->loss_friction_W, s->peak_timer_s, s->ambient_C,
+        s->battery_temp_C, s->p_climate_W, s->heat_to_env_W,
+        s->current_soc_A};
+    for (size_t k = 0; k < sizeof row / sizeof *row; k++)
+        num(f, row[k]);
+    fputc(',', f);
+    write_flags(f, s->flags);
+    fputc('\n', f);
+}
+
+int write_steps_csv(const char *path, const lev_step *steps, size_t n)
+{
+    cli_out o;
+    if (cli_out_open(&o, path))
+        return -1;
+    cli_steps_csv_header(o.f);
+    for (size_t i = 0; i < n; i++)
+        cli_steps_csv_row(o.f, &steps[i]);
     return cli_out_close(&o);
 }
 

@@ -104,8 +104,12 @@ static inline void add_flags(lev_summary *s, unsigned f)
     s->n_regen_fade += (f & LEV_F_REGEN_FADE) != 0;
 }
 
-int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
-            lev_step *steps_out, lev_summary *sum, lev_error *err)
+/* The run, its steps into steps_out (may be NULL) and to fn (may be
+ * NULL) as they are made. */
+static int run_impl(const lev_model *m, const lev_cycle *c,
+                    const lev_run_options *o, lev_step *steps_out,
+                    lev_run_step_fn fn, void *user, lev_summary *sum,
+                    lev_error *err)
 {
     lev_run_options def;
     if (!o) {
@@ -195,6 +199,8 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
         tb_max = s->battery_temp_C > tb_max ? s->battery_temp_C : tb_max;
         s->time_s = (double)i * dt;
         nsteps++;
+        if (fn)
+            fn(user, i, s);
         v_last = s->speed_mps;
         if (i == 0) { /* the initial operating point: no time passes */
             v_first = s->speed_mps;
@@ -345,4 +351,17 @@ int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
     sum->audit_residual_pct =
         chem_abs > 0.0 ? 100.0 * sum->audit_residual_J / (chem_abs * dt) : 0.0;
     return status;
+}
+
+int lev_run(const lev_model *m, const lev_cycle *c, const lev_run_options *o,
+            lev_step *steps_out, lev_summary *sum, lev_error *err)
+{
+    return run_impl(m, c, o, steps_out, NULL, NULL, sum, err);
+}
+
+int lev_run_stream(const lev_model *m, const lev_cycle *c,
+                   const lev_run_options *o, lev_run_step_fn fn, void *user,
+                   lev_summary *sum, lev_error *err)
+{
+    return run_impl(m, c, o, NULL, fn, user, sum, err);
 }

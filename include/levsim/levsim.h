@@ -821,6 +821,18 @@ int lev_step_field(int index, const char **name, size_t *offset,
  * Returns the length.  The writers of CSV and JSON use it with 10. */
 size_t lev_format_double(double x, int digits, char *buf);
 
+/* Told every step of a run as it is made (index 0 .. n-1); the step is
+ * valid only during the call. */
+typedef void (*lev_run_step_fn)(void *user, size_t index, const lev_step *step);
+
+/* lev_run without a step buffer: each step goes to fn as it is made, so
+ * that a caller can write or reduce the steps of a cycle of any length in
+ * fixed memory.  The steps and the summary are those of lev_run, bit for
+ * bit. */
+int lev_run_stream(const lev_model *m, const lev_cycle *c,
+                   const lev_run_options *o, lev_run_step_fn fn, void *user,
+                   lev_summary *sum, lev_error *err);
+
 /* Trace-band check on finished steps: for each step, is the achieved speed
  * inside [min - dv, max + dv] of the cycle over [t - dt_tol, t + dt_tol]?
  * Returns the seconds outside. Works on the steps alone, no allocation. */
