@@ -3,7 +3,9 @@
 #include "check.h"
 #include "levsim/levsim.h"
 
+#include <stddef.h>
 #include <stdlib.h>
+#include <string.h>
 
 static lev_model model;
 
@@ -203,6 +205,56 @@ static void speed_point_and_step_size(void)
     CHECK(fabs(end002 / mid01 - 1.0) < 0.002);
 }
 
+/* lev_run_stream hands over exactly lev_run's steps, in order, and the
+ * same summary, on every preset (depletion included). */
+typedef struct stream_ctx {
+    const lev_step *ref;
+    size_t next, mismatches;
+} stream_ctx;
+
+static void stream_check(void *user, size_t index, const lev_step *s)
+{
+    stream_ctx *c = user;
+    if (index != c->next || memcmp(s, &c->ref[index], offsetof(lev_step, flags) +
+                                   sizeof s->flags) != 0)
+        c->mismatches++;
+    c->next++;
+}
+
+static void stream_equals_run(void)
+{
+    const char *const *names = lev_vehicle_preset_names();
+    for (int k = 0; names[k]; k++) {
+        lev_vehicle *v = malloc(sizeof *v);
+        lev_model *m = malloc(sizeof *m);
+        lev_error err;
+        lev_cycle c;
+        CHECK(lev_vehicle_preset(names[k], v, &err) == LEV_OK);
+        CHECK(lev_model_init(m, v, &err) == LEV_OK);
+        CHECK(lev_cycle_builtin("WLTC_CLASS1", 1.0, &c, &err) == LEV_OK);
+        for (int depl = 0; depl < 2; depl++) {
+            lev_run_options o;
+            lev_run_options_default(&o);
+            if (depl)
+                o.soc0 = v->soc_min + 0.01;
+            lev_step *steps = calloc(c.n, sizeof *steps);
+            lev_summary a, b;
+            int sa = lev_run(m, &c, &o, steps, &a, &err);
+            stream_ctx ctx = {steps, 0, 0};
+            int sb = lev_run_stream(m, &c, &o, stream_check, &ctx, &b, &err);
+            CHECK(sa == sb);
+            CHECK(ctx.next == a.steps && ctx.mismatches == 0);
+            CHECK(memcmp(&a, &b, sizeof a) == 0);
+            if (depl)
+                CHECK(a.depleted == 1 && a.steps < c.n);
+            free(steps);
+        }
+        lev_cycle_free(&c);
+        free(v);
+        free(m);
+    }
+}
+
 int main(void)
 {
     ece_followed_exactly();
@@ -211,5 +263,6 @@ int main(void)
     thesis_ece_observations();
     golden_summaries();
     speed_point_and_step_size();
+    stream_equals_run();
     return CHECK_DONE();
 }
