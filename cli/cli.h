@@ -82,6 +82,12 @@ typedef struct cli_out {
 } cli_out;
 
 int cli_out_open(cli_out *o, const char *path);
+/* Before anything is read or written: refuses (with the message
+ * cli_out_open would give, later) an output that is the same file as
+ * another output or as an existing input.  NULL entries are skipped.
+ * Returns 0, or -1 (exit EXIT_OUTPUT). */
+int cli_plan_outputs(const char *const *outs, int nouts,
+                     const char *const *ins, int nins);
 int cli_out_close(cli_out *o); /* 0 ok; on error removes the temporary */
 /* Gives up the output: closes it and removes the temporary (a target
  * written in place is left as it is). */

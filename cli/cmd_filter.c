@@ -107,6 +107,11 @@ int cmd_filter(int argc, char **argv)
     int pr = cli_parse_options("filter", argc, argv, opts, FILTER_HELP);
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
+    {
+        const char *outs[] = {out}, *ins[] = {cycle, vehicle};
+        if (cli_plan_outputs(outs, 1, ins, 2))
+            return EXIT_OUTPUT;
+    }
     if (!cycle) {
         fputs("levsim filter: no profile given: --cycle FILE|NAME (see "
               "levsim filter --help)\n",

@@ -106,6 +106,11 @@ int cmd_fit(int argc, char **argv)
     int pr = vc_cli_parse("fit", argc, argv, extra, FIT_HELP, &c);
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
+    {
+        const char *outs[] = {out, vehicle_out};
+        if (cli_plan_outputs(outs, 2, (const char *const *)c.logs.item, c.logs.n))
+            return EXIT_OUTPUT;
+    }
     if (params.n == 0) {
         fputs("levsim fit: no parameter to fit: --param KEY=LO:HI (see levsim "
               "fit --help)\n",

@@ -322,6 +322,11 @@ int cmd_log(int argc, char **argv)
     int pr = cli_parse_options("log", argc, argv, opts, LOG_HELP);
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
+    {
+        const char *outs[] = {out, resampled, flags}, *ins[] = {path, mapping};
+        if (cli_plan_outputs(outs, 3, ins, 2))
+            return EXIT_OUTPUT;
+    }
     if (!path) {
         fputs("levsim log: no log given: --log FILE (see levsim log --help)\n",
               stderr);

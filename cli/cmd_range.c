@@ -291,6 +291,11 @@ int cmd_range(int argc, char **argv)
     int p = cli_parse_options("range", argc, argv, options, RANGE_HELP);
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
+    {
+        const char *outs[] = {json, table, out}, *ins[] = {cycle, vehicle};
+        if (cli_plan_outputs(outs, 3, ins, 2))
+            return EXIT_OUTPUT;
+    }
     if (!(max_cycles >= 1 && max_cycles <= 1e6 && max_cycles == floor(max_cycles))) {
         fprintf(stderr, "levsim range: --max-cycles: must be a whole number "
                         "from 1 to 1000000\n");

@@ -70,6 +70,11 @@ int cmd_run(int argc, char **argv)
     int p = cli_parse_options("run", argc, argv, options, RUN_HELP);
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
+    {
+        const char *outs[] = {out, json}, *ins[] = {cycle, vehicle};
+        if (cli_plan_outputs(outs, 2, ins, 2))
+            return EXIT_OUTPUT;
+    }
     opts.band_speed_mps = band_kmh / 3.6;
     opts.band_time_s = band_s;
 

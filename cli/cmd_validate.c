@@ -179,6 +179,11 @@ int cmd_validate(int argc, char **argv)
     int pr = vc_cli_parse("validate", argc, argv, extra, VALIDATE_HELP, &c);
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
+    {
+        const char *outs[] = {out, series};
+        if (cli_plan_outputs(outs, 2, (const char *const *)c.logs.item, c.logs.n))
+            return EXIT_OUTPUT;
+    }
     if (c.logs.n == 0) {
         fputs("levsim validate: no log given: levsim validate [options] "
               "LOG... (see levsim validate --help)\n",

@@ -220,6 +220,88 @@ static void canonical(const char *target, char *key, size_t size)
     snprintf(key, size, "%s", target);
 }
 
+/* The file a path names, for comparing outputs: a symlink resolved. */
+static void resolved_key(const char *path, char *key, size_t size)
+{
+    char target[4096];
+    struct stat lst;
+    snprintf(target, sizeof target, "%s", path);
+    if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode)) {
+        char real[PATH_MAX];
+        if (realpath(path, real))
+            snprintf(target, sizeof target, "%s", real);
+    }
+    canonical(target, key, size);
+}
+
+int cli_plan_outputs(const char *const *outs, int nouts,
+                     const char *const *ins, int nins)
+{
+    static char keys[16][4096];
+    int nk = 0;
+    for (int i = 0; i < nouts; i++) {
+        const char *p = outs[i];
+        struct stat st;
+        if (!p || !*p || strcmp(p, "-") == 0)
+            continue;
+        int exists = stat(p, &st) == 0;
+        if (exists && S_ISDIR(st.st_mode)) {
+            fprintf(stderr, "levsim: %s: cannot write: %s\n", p, strerror(EISDIR));
+            return -1;
+        }
+        if (exists && !S_ISREG(st.st_mode))
+            continue; /* a device is written in place */
+        /* the folder it goes into must be there and writable: else the
+         * other outputs would be written and this one not */
+        {
+            char dir[4096];
+            struct stat lst;
+            int is_link = lstat(p, &lst) == 0 && S_ISLNK(lst.st_mode);
+            char real[PATH_MAX];
+            snprintf(dir, sizeof dir, "%s", is_link && realpath(p, real) ? real : p);
+            char *slash = strrchr(dir, '/');
+            if (!slash)
+                snprintf(dir, sizeof dir, ".");
+            else if (slash == dir)
+                slash[1] = '\0';
+            else
+                *slash = '\0';
+            struct stat ds;
+            int e = stat(dir, &ds) != 0        ? errno
+                    : !S_ISDIR(ds.st_mode)       ? ENOTDIR
+                    : access(dir, W_OK | X_OK) ? errno
+                                               : 0;
+            if (e) {
+                fprintf(stderr, "levsim: %s: cannot write: %s\n", p, strerror(e));
+                return -1;
+            }
+        }
+        if (exists)
+            for (int j = 0; j < nins; j++) {
+                struct stat is;
+                if (ins[j] && strcmp(ins[j], "-") != 0 && stat(ins[j], &is) == 0 &&
+                    is.st_dev == st.st_dev && is.st_ino == st.st_ino) {
+                    fprintf(stderr, "levsim: %s: cannot write: it is also an input "
+                                    "of this command: refusing to replace it (give "
+                                    "another name)\n", p);
+                    return -1;
+                }
+            }
+        char key[4096];
+        resolved_key(p, key, sizeof key);
+        for (int k = 0; k < nk; k++)
+            if (strcmp(keys[k], key) == 0) {
+                fprintf(stderr, "levsim: %s: cannot write: it is already an output "
+                                "of this command (two outputs cannot share a "
+                                "file)\n", p);
+                return -1;
+            }
+        if (nk < 16)
+            snprintf(keys[nk++], sizeof keys[0], "%s", key);
+    }
+    return 0;
+}
+
 int cli_out_open(cli_out *o, const char *path)
 {
     memset(o, 0, sizeof *o);

@@ -57,7 +57,7 @@ ln -s trip.csv "$D/trip-link.csv"
 expect 4 "it is also an input of this command" -- "$LEVSIM" run --quiet --cycle "$D/trip.csv" --out "$D/trip-link.csv"
 check "... also through a symlink" cmp -s "$D/trip.csv" "$D/trip.orig"
 expect 4 "it is already an output of this command" -- "$LEVSIM" run --quiet --out "$D/r.txt" --json "$D/r.txt"
-check "the first of the two outputs is complete" grep -q '^time_s,' "$D/r.txt"
+check "nothing is written: the refusal comes before the run" test ! -e "$D/r.txt"
 check "no temporary left after the refusals" no_tmp
 
 # a file-size limit in the middle of a write: the temporary is removed and
