@@ -20,8 +20,10 @@ one job per row, with the columns (all optional but one of cycle or log):
 
 The result has one row per job, in the jobs' order: job, status ("ok",
 "depleted" or "error"), message (the library's, with file, line and key,
-or the job's row for a bad job), vehicle and cycle (their names), then
-every number of `levsim run --json`.
+or the job's row for a bad job), vehicle and cycle (their names), every
+number of `levsim run --json`, and for a job on a log the trip against its
+log (`val_` and the columns of `levsim validate --out`: energy and SOC
+errors from the log's own initial SOC).
 A job that fails records its error and the others go on; a worker lost
 mid-run is survived (Dask reruns its tasks) and the table is complete.
 
@@ -37,7 +39,8 @@ import tempfile
 import levsim
 
 KNOWN = ("job", "vehicle", "cycle", "log", "mapping", "soc0", "dt", "set")
-COLUMNS = ("job", "status", "message", "vehicle", "cycle") + levsim.SUMMARY_KEYS
+COLUMNS = (("job", "status", "message", "vehicle", "cycle") + levsim.SUMMARY_KEYS +
+           tuple("val_" + k for k in levsim.VALIDATION_KEYS))
 
 
 def _blank(x):
@@ -111,6 +114,16 @@ def run_job(job, row=1):
             c = levsim._named_cycle(str(job["cycle"]), dt)
         r = levsim.run(v, c, soc0=soc0, steps=False)
         out.update(r.summary)
+        if has_log:
+            # the trip against its log, from the log's own initial SOC
+            t = levsim.validate(v, [str(job["log"])], None if _blank(job.get("mapping"))
+                                else str(job["mapping"]), threads=1, frame=False)
+            if t["status"][0] != "ok":
+                raise levsim.InvalidValue(1, t["message"][0])
+            for k in levsim.VALIDATION_KEYS:
+                x = t[k][0]
+                out["val_" + k] = None if isinstance(x, float) and x != x else (
+                    float(x) if not isinstance(x, str) else x)
         out["job"] = row if _blank(key) else key
         out["status"] = r.status
         out["message"] = ""

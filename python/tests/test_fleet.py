@@ -146,3 +146,14 @@ def test_levsim_fleet_command(tmp_path):
                        capture_output=True, text=True,
                        env=dict(os.environ, LEVSIM_PYTHON=sys.executable))
     assert p.returncode == 1 and "--out are needed" in p.stderr
+
+
+def test_trip_jobs_carry_their_validation():
+    log, mp = str(LOGS / "twizy_T3_05_25_2021_1.csv"), str(LOGS / "twizy.map")
+    row = fleet.run_job({"vehicle": "twizy", "log": log, "mapping": mp})
+    t = levsim.validate("twizy", [log], mapping=mp, frame=False)
+    assert row["status"] == "ok"
+    assert row["val_dsoc_error_pct"] == t["dsoc_error_pct"][0]
+    assert row["val_soc0_source"] == "log"
+    cyc = fleet.run_job({"vehicle": "twizy", "cycle": "ECE15"})
+    assert cyc["val_dsoc_error_pct"] is None
