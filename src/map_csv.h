@@ -8,7 +8,7 @@
  * Blank lines and lines starting with '#' are skipped; a UTF-8 BOM and CRLF
  * line ends are accepted; the label may be double-quoted ("" for a quote).
  * Both axes must be strictly increasing; every row has as many values as the
- * header; at most LEV_TABLE2_MAX of each.  The code is in vehicle_file.c. */
+ * header; at most LEV_TABLE2_MAX of each.  The code is in map_csv.c. */
 #ifndef LEVSIM_MAP_CSV_H
 #define LEVSIM_MAP_CSV_H
 
