@@ -100,19 +100,25 @@
 
 FIELD_NAMES(lev_summary, SUMMARY_NAMES, SUMMARY_COUNT, LEV_SUMMARY_FIELDS)
 
+/* The body of a PREFIX_values function: values[0 .. COUNT) from LIST's
+ * expressions, in order (the arguments checked by the caller). */
+#define VALUE_OF(name, expr) values[i++] = (expr);
+#define FILL_VALUES(LIST, COUNT)                                              \
+    do {                                                                      \
+        if (n < COUNT)                                                        \
+            return LEV_E_RANGE;                                               \
+        int i = 0;                                                            \
+        LIST(VALUE_OF)                                                        \
+        return LEV_OK;                                                        \
+    } while (0)
+
 int lev_summary_values(const lev_summary *s, const lev_vehicle *v,
                        const lev_cycle *c, const lev_run_options *o,
                        double *values, int n)
 {
     if (!s || !v || !c || !o || !values)
         return LEV_E_INVALID;
-    if (n < SUMMARY_COUNT)
-        return LEV_E_RANGE;
-    int i = 0;
-#define VALUE_OF(name, expr) values[i++] = (expr);
-    LEV_SUMMARY_FIELDS(VALUE_OF)
-#undef VALUE_OF
-    return LEV_OK;
+    FILL_VALUES(LEV_SUMMARY_FIELDS, SUMMARY_COUNT);
 }
 
 /* ---- the step record ------------------------------------------------------ */
@@ -224,13 +230,7 @@ int lev_validation_values(const lev_validation *v, int thermal,
 {
     if (!v || !values)
         return LEV_E_INVALID;
-    if (n < VALIDATION_COUNT)
-        return LEV_E_RANGE;
-    int i = 0;
-#define VALUE_OF(name, expr) values[i++] = (expr);
-    LEV_VALIDATION_FIELDS(VALUE_OF)
-#undef VALUE_OF
-    return LEV_OK;
+    FILL_VALUES(LEV_VALIDATION_FIELDS, VALIDATION_COUNT);
 }
 
 const char *lev_soc0_source_name(int source)
@@ -286,13 +286,7 @@ int lev_range_values(const lev_range_result *r, const lev_energy_figures *g,
 {
     if (!r || !g || !o || !values)
         return LEV_E_INVALID;
-    if (n < RANGE_COUNT)
-        return LEV_E_RANGE;
-    int i = 0;
-#define VALUE_OF(name, expr) values[i++] = (expr);
-    LEV_RANGE_FIELDS(VALUE_OF)
-#undef VALUE_OF
-    return LEV_OK;
+    FILL_VALUES(LEV_RANGE_FIELDS, RANGE_COUNT);
 }
 
 #define LEV_RANGE_ROW_FIELDS(X)                                               \
@@ -315,11 +309,5 @@ int lev_range_row_values(const lev_range_cycle *w, double *values, int n)
 {
     if (!w || !values)
         return LEV_E_INVALID;
-    if (n < ROW_COUNT)
-        return LEV_E_RANGE;
-    int i = 0;
-#define VALUE_OF(name, expr) values[i++] = (expr);
-    LEV_RANGE_ROW_FIELDS(VALUE_OF)
-#undef VALUE_OF
-    return LEV_OK;
+    FILL_VALUES(LEV_RANGE_ROW_FIELDS, ROW_COUNT);
 }
