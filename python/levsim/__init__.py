@@ -18,6 +18,7 @@ Errors raise levsim.Error subclasses with the library's status and message
 (file, line and key).  docs/python.md has the whole API.
 """
 import math
+import numbers
 import os
 import threading
 
@@ -49,6 +50,10 @@ class Error(Exception):
         self.file = file
         self.line = line
         self.field = field
+
+    def __reduce__(self):  # through pickle (Dask, multiprocessing) intact
+        return (type(self), (self.status, self.message, self.file, self.line,
+                             self.field))
 
 
 class InvalidValue(Error):
@@ -170,6 +175,7 @@ SUMMARY_KEYS = tuple(_text(lib.lev_summary_key(i))
 # ---- vehicles ---------------------------------------------------------------
 
 _KINDS = ("number", "integer", "string", "table", "map")
+_BUILTIN_NAMES = frozenset(n.upper() for n in _names(lib.lev_cycle_builtin_names()))
 _PRESETS = frozenset(presets())
 _PROTOTYPES = {}
 
@@ -254,7 +260,9 @@ class Vehicle:
             ffi.memmove(buf, self._buf, ABI.vehicle)
             self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
         self._model_buf = None
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if isinstance(value, np.ndarray) and value.ndim == 0:
+            value = value.item()
+        if isinstance(value, (numbers.Real, np.number)) and not isinstance(value, (bool, np.bool_)):
             _check(lib.lev_vehicle_set_number(self._v, key.encode(),
                                               float(value), err), err)
             return self
@@ -272,6 +280,24 @@ class Vehicle:
                             % (key, type(value).__name__))
         _check(lib.lev_vehicle_set(self._v, text.encode(), err), err)
         return self
+
+    def set_text(self, assignment):
+        """Applies "section.key=value" exactly as --set does (the value in
+        the vehicle file's syntax: 300, "regen_first", [1.5, 2])."""
+        err = _err()
+        if self._shared:
+            buf = ffi.new("char[]", ABI.vehicle)
+            ffi.memmove(buf, self._buf, ABI.vehicle)
+            self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
+        self._model_buf = None
+        _check(lib.lev_vehicle_set(self._v, str(assignment).encode(), err), err)
+        return self
+
+    def __copy__(self):
+        return Vehicle(self)
+
+    def __deepcopy__(self, memo):
+        return Vehicle(self)
 
     def keys(self):
         """Every key: a list of dicts (name, kind, unit, range, lo, hi,
@@ -330,9 +356,13 @@ class Cycle:
         if spec is not None and (time_s is not None or speed_kmh is not None
                                  or speed_mps is not None):
             raise TypeError("Cycle(): a name or path, or arrays, not both")
+        if spec is not None and grade_rad is not None:
+            raise TypeError("Cycle(): grade_rad goes with time_s and a speed, not "
+                            "with a name or a file (a CSV gives its own grade)")
         if spec is not None:
             s = os.fspath(spec)
-            if os.path.isfile(s) or "/" in s or s.lower().endswith(".csv"):
+            builtin = isinstance(spec, str) and s.upper() in _BUILTIN_NAMES
+            if not builtin and (os.path.isfile(s) or "/" in s or "." in s):
                 _check(lib.lev_cycle_load(_enc(s), float(dt), self._c, err), err)
             else:
                 _check(lib.lev_cycle_builtin(s.encode(), float(dt), self._c, err), err)
@@ -436,14 +466,13 @@ class Result:
                    s["battery_Wh_per_km"] or float("nan"), s["soc0"], s["final_soc"]))
 
 
-_BUILTIN = frozenset(n.upper() for n in cycles())
 _CYCLES = {}
 
 
 def _named_cycle(spec, dt):
     """A built-in cycle is built once per (name, dt): cycles do not change;
     a file is read on every call."""
-    if isinstance(spec, str) and spec.upper() in _BUILTIN:
+    if isinstance(spec, str) and spec.upper() in _BUILTIN_NAMES:
         key = (spec.upper(), float(dt))
         c = _CYCLES.get(key)
         if c is None:
@@ -491,6 +520,8 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
     that depletes the battery returns with status "depleted" (the steps up
     to there); any other failure raises levsim.Error."""
     v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    if battery_temp0_C is not None and v.get("thermal.enabled") != 1:
+        v = Vehicle(v).set("thermal.enabled", 1)  # as levsim run --battery-temp0-C
     c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
     model = v._model()
     o = _options(soc0, stop_on_depletion, battery_temp0_C)
@@ -633,17 +664,21 @@ class SweepResult:
         self.params, self.x, self.values, self.status = params, x, values, status
         self.trips, self.metric = trips, metric
 
-    def aggregate(self, how="rms"):
+    def aggregate(self, aggregate="rms"):
+        """Each combination's aggregate over the trips (NaN where a trip
+        failed), as levsim sweep --aggregate: rms, mean (of the absolute
+        errors) or max (absolute)."""
         ok = np.all(self.status == 0, axis=1)
-        v = self.values
-        agg = {"rms": lambda a: np.sqrt(np.mean(a * a, axis=1)),
-               "mean": lambda a: np.mean(a, axis=1),
-               "mae": lambda a: np.mean(np.abs(a), axis=1),
-               "max": lambda a: np.max(np.abs(a), axis=1)}[how](v)
-        return np.where(ok, agg, np.nan)
+        a = self.values
+        fns = {"rms": lambda e: np.sqrt(np.mean(e * e, axis=1)),
+               "mean": lambda e: np.mean(np.abs(e), axis=1),
+               "max": lambda e: np.max(np.abs(e), axis=1)}
+        if aggregate not in fns:
+            raise ValueError("aggregate is rms, mean or max, not %r" % (aggregate,))
+        return np.where(ok, fns[aggregate](a), np.nan)
 
-    def best(self, how="rms"):
-        a = self.aggregate(how)
+    def best(self, aggregate="rms"):
+        a = self.aggregate(aggregate)
         if np.all(np.isnan(a)):
             return None
         k = int(np.nanargmin(a))
@@ -737,6 +772,9 @@ def range_test(vehicle="quadricycle", cycle="WMTC_PART1_REDUCED", soc0=None,
         band_kmh, band_s, excursion_s = 3.2, 1.0, 1.999
     nan = math.nan
     nk, nr = len(RANGE_KEYS), len(RANGE_ROW_KEYS)
+    if not (isinstance(max_cycles, numbers.Integral) and 1 <= max_cycles <= 1000000):
+        raise InvalidValue(1, "max_cycles: must be a whole number from 1 to 1000000, "
+                           "got %r" % (max_cycles,), "", 0, "max_cycles")
     cap = int(max_cycles)
     vals = np.full(nk, np.nan)
     rows = np.full(max(1, cap) * nr, np.nan)
@@ -793,11 +831,17 @@ def fit(vehicle, logs, params, mapping=None, metric=None, aggregate="rms",
     is_test = ffi.new("unsigned char[]", max(1, n))
     if test is not None:
         t = list(test)
-        if len(t) == n and all(isinstance(b, (bool, np.bool_)) for b in t):
+        if t and all(isinstance(b, (bool, np.bool_)) for b in t):
+            if len(t) != n:
+                raise ValueError("fit(): a test mask of %d booleans for %d logs"
+                                 % (len(t), n))
             for i, b in enumerate(t):
                 is_test[i] = 1 if b else 0
         else:
             for i in t:
+                if not 0 <= int(i) < n:
+                    raise ValueError("fit(): test index %r is not one of the %d "
+                                     "logs" % (i, n))
                 is_test[int(i)] = 1
     elif split == "block":
         _check(lib.lev_split_trips_block(n, float(test_fraction), is_test, err), err)

@@ -44,8 +44,14 @@ COLUMNS = (("job", "status", "message", "vehicle", "cycle") + levsim.SUMMARY_KEY
 
 
 def _blank(x):
-    return x is None or (isinstance(x, float) and math.isnan(x)) or \
-        (isinstance(x, str) and x.strip() == "")
+    if x is None or (isinstance(x, float) and math.isnan(x)) or \
+            (isinstance(x, str) and x.strip() == ""):
+        return True
+    try:  # pandas' missing values (pd.NA, NaT) in a DataFrame of jobs
+        import pandas as pd
+        return x is pd.NA or x is pd.NaT
+    except ImportError:
+        return False
 
 
 def _overrides(job, row):
@@ -66,13 +72,6 @@ def _overrides(job, row):
     for k, v in job.items():
         if k.startswith("set.") and not _blank(v):
             out[k[4:]] = v
-    # numbers as numbers (a manifest's text "300" sets 300)
-    for k, v in list(out.items()):
-        if isinstance(v, str):
-            try:
-                out[k] = float(v)
-            except ValueError:
-                pass
     return out
 
 
@@ -92,7 +91,11 @@ def run_job(job, row=1):
     out = {c: None for c in COLUMNS}
     out["job"] = row if _blank(key) else key
     try:
-        unknown = [k for k in job if k not in KNOWN and not k.startswith("set.")]
+        if None in job:
+            raise ValueError("row %d: more fields than the manifest's header has"
+                             % row)
+        unknown = [k for k in job if not isinstance(k, str) or
+                   (k not in KNOWN and not k.startswith("set."))]
         if unknown:
             raise ValueError("row %d: unknown column%s %s (known: %s, set.KEY)"
                              % (row, "s" if len(unknown) > 1 else "",
@@ -104,8 +107,13 @@ def run_job(job, row=1):
         dt = _number(job, "dt", 1.0, row)
         soc0 = _number(job, "soc0", 1.0, row)
         vehicle = job.get("vehicle")
-        v = levsim.Vehicle("quadricycle" if _blank(vehicle) else str(vehicle),
-                           set=_overrides(job, row))
+        v = levsim.Vehicle("quadricycle" if _blank(vehicle) else str(vehicle))
+        for k, val in _overrides(job, row).items():
+            # text as --set KEY=TEXT takes it; a number directly
+            if isinstance(val, str):
+                v.set_text("%s=%s" % (k, val))
+            else:
+                v.set(k, val)
         if has_log:
             mapping = job.get("mapping")
             c = levsim.Cycle.from_log(str(job["log"]),
@@ -130,9 +138,10 @@ def run_job(job, row=1):
     except levsim.Error as e:
         out["status"] = "error"
         out["message"] = "row %d: %s" % (row, e.message)
-    except (ValueError, TypeError, OSError) as e:
+    except Exception as e:  # a job's fault is its row's, never the fleet's
         out["status"] = "error"
-        out["message"] = str(e) if str(e).startswith("row ") else "row %d: %s" % (row, e)
+        text = str(e) or type(e).__name__
+        out["message"] = text if text.startswith("row ") else "row %d: %s" % (row, text)
     out.pop("levsim_version", None)
     if out["vehicle"] is None:
         out["vehicle"] = None if _blank(job.get("vehicle")) else str(job.get("vehicle"))
@@ -149,11 +158,12 @@ def run_batch(batch):
 
 def read_manifest(path):
     """A CSV manifest -> a list of job dicts (empty fields left out)."""
-    with open(path, newline="", encoding="utf-8") as f:
+    with open(path, newline="", encoding="utf-8-sig") as f:  # a BOM is not a name
         rd = csv.DictReader(f)
         if rd.fieldnames is None:
             raise ValueError("%s: empty manifest (no header row)" % path)
-        return [{k: v for k, v in r.items() if k is not None and not _blank(v)}
+        # fields beyond the header stay under the key None: a row error
+        return [{k: v for k, v in r.items() if k is None or not _blank(v)}
                 for r in rd]
 
 
@@ -166,19 +176,41 @@ def _as_jobs(jobs):
     return [dict(j) for j in jobs]
 
 
+def _duplicates(jobs):
+    """Row numbers (1-based) whose job key another row already has."""
+    seen, dup = set(), set()
+    for i, j in enumerate(jobs, start=1):
+        key = str(i) if _blank(j.get("job")) else str(j["job"])
+        if key in seen:
+            dup.add(i)
+        seen.add(key)
+    return dup
+
+
+def _mark_duplicates(jobs, rows):
+    for i in _duplicates(jobs):
+        r = rows[i - 1]
+        r.update({c: None for c in COLUMNS if c not in ("job", "vehicle", "cycle")})
+        r["status"] = "error"
+        r["message"] = "row %d: job key %r is also another row's" % (i, r["job"])
+    return rows
+
+
 def serial(jobs):
     """The fleet in this process, one job after another (the reference)."""
-    return [run_job(j, i + 1) for i, j in enumerate(_as_jobs(jobs))]
+    jobs = _as_jobs(jobs)
+    return _mark_duplicates(jobs, [run_job(j, i + 1) for i, j in enumerate(jobs)])
 
 
 class Fleet:
     """Jobs submitted to a Dask client; .result() gathers the table."""
 
-    def __init__(self, futures, client, own_cluster, n):
+    def __init__(self, futures, client, own_cluster, jobs):
         self.futures = futures
         self.client = client
         self._own = own_cluster
-        self.n = n
+        self.jobs = jobs
+        self.n = len(jobs)
 
     def result(self):
         try:
@@ -189,7 +221,7 @@ class Fleet:
                 self.client.close()
                 self._own.close()
         assert len(rows) == self.n
-        return rows
+        return _mark_duplicates(self.jobs, rows)
 
 
 def submit(jobs, client=None, batch=None, workers=2, retries=3):
@@ -209,7 +241,7 @@ def submit(jobs, client=None, batch=None, workers=2, retries=3):
     rows = list(enumerate(jobs, start=1))
     batches = [rows[i:i + batch] for i in range(0, len(rows), batch)]
     futures = client.map(run_batch, batches, retries=retries, pure=False)
-    return Fleet(futures, client, own, len(jobs))
+    return Fleet(futures, client, own, jobs)
 
 
 def run(jobs, client=None, batch=None, workers=2, retries=3, frame=True):

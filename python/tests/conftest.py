@@ -6,4 +6,4 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))  # the package from the source tree
 
 REPO = HERE.parent.parent
-LEVSIM_CLI = os.environ.get("LEVSIM_CLI", str(REPO / "build" / "levsim"))
+LEVSIM_CLI = os.path.abspath(os.environ.get("LEVSIM_CLI", str(REPO / "build" / "levsim")))

@@ -157,3 +157,18 @@ def test_trip_jobs_carry_their_validation():
     assert row["val_soc0_source"] == "log"
     cyc = fleet.run_job({"vehicle": "twizy", "cycle": "ECE15"})
     assert cyc["val_dsoc_error_pct"] is None
+
+
+def test_manifest_and_job_faults(tmp_path):
+    man = tmp_path / "jobs.csv"
+    man.write_bytes(b"\xef\xbb\xbfjob,vehicle,cycle\na,twizy,ECE15\nb,twizy,ECE15,aux.power_W=900\n"
+                    b"a,twizy,EUDC\n")
+    rows = fleet.serial(man)
+    assert rows[0]["status"] == "ok" and rows[0]["job"] == "a"      # the BOM is not a name
+    assert rows[1]["status"] == "error" and "more fields" in rows[1]["message"]
+    assert rows[2]["status"] == "error" and "also another row's" in rows[2]["message"]
+    odd = fleet.serial([{"vehicle": "twizy", "cycle": "ECE15", "set.aux.power_W": 10 ** 400},
+                        {"vehicle": "twizy", "cycle": "ECE15", 3: "x"},
+                        {"vehicle": "twizy", "cycle": "ECE15", "set": "gearbox.eff_ratio=[1.5];gearbox.eff=[0.9]"}])
+    assert [r["status"] for r in odd] == ["error", "error", "ok"]
+    assert odd[0]["message"].startswith("row 1:")

@@ -278,3 +278,45 @@ def test_fit_equals_cli():
     with pytest.raises(levsim.InvalidValue):
         levsim.fit("changchun", logs, {"vehicle.road_A_N": (400, 100)},
                    mapping=LOGS / "changchun.map")
+
+
+def test_review_fixes(tmp_path, monkeypatch):
+    import copy
+    import pickle
+    # a built-in name wins over a file of that name, as in the command line
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ECE15").write_text("time_s,speed_kmh\n0,0\n30,10\n")
+    assert len(levsim.Cycle("ECE15")) == 196 and levsim.run("twizy", "ECE15").summary["steps"] == 196
+    # numpy scalars are numbers
+    v = levsim.Vehicle("twizy")
+    v.set("aux.power_W", np.int64(150)).set("vehicle.rolling_coef", np.float32(0.01))
+    v.set("vehicle.mass_kg", np.array(600.0))
+    assert v.get("aux.power_W") == 150 and v.get("vehicle.mass_kg") == 600
+    # a copy is its own vehicle
+    w = copy.copy(v)
+    w.set("aux.power_W", 900)
+    assert v.get("aux.power_W") == 150
+    assert levsim.run(v, "ECE15").summary == levsim.run(levsim.Vehicle(v), "ECE15").summary
+    assert copy.deepcopy(v).get("aux.power_W") == 150
+    # errors survive pickling (Dask, multiprocessing)
+    try:
+        levsim.run("twizy", "ECE15", soc0=1.5)
+    except levsim.Error as e:
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is type(e) and back.message == e.message and back.status == e.status
+    # --battery-temp0-C switches the thermal model on, in Python too
+    js = cli_json(tmp_path, "--vehicle", "twizy", "--cycle", "UDDS", "--battery-temp0-C", "-10")
+    same_as_json(levsim.run("twizy", "UDDS", battery_temp0_C=-10).summary, js)
+    # range_test refuses a repetition limit the command refuses
+    with pytest.raises(levsim.InvalidValue):
+        levsim.range_test(max_cycles=0)
+    # a test mask of the wrong length is refused
+    with pytest.raises(ValueError):
+        levsim.fit("twizy", TWIZY_LOGS, {"aux.power_W": (0, 600)}, mapping=LOGS / "twizy.map",
+                   test=[True])
+    # sweep aggregates as the command line does (mean of absolute errors)
+    s = levsim.sweep("twizy", TWIZY_LOGS, {"aux.power_W": [100, 300]}, mapping=LOGS / "twizy.map")
+    assert np.allclose(s.aggregate("mean"), np.mean(np.abs(s.values), axis=1))
+    assert s.best(aggregate="max")[0]["aux.power_W"] in (100.0, 300.0)
+    with pytest.raises(TypeError):
+        levsim.Cycle("ECE15", grade_rad=[0.0])
