@@ -88,6 +88,10 @@ int cli_out_open(cli_out *o, const char *path);
  * Returns 0, or -1 (exit EXIT_OUTPUT). */
 int cli_plan_outputs(const char *const *outs, int nouts,
                      const char *const *ins, int nins);
+/* spec when --cycle / --vehicle would read it as a file, else NULL (a
+ * built-in cycle or a preset is not an input file). */
+const char *cli_cycle_file(const char *spec);
+const char *cli_vehicle_file(const char *spec);
 int cli_out_close(cli_out *o); /* 0 ok; on error removes the temporary */
 /* Gives up the output: closes it and removes the temporary (a target
  * written in place is left as it is). */

@@ -108,7 +108,8 @@ int cmd_filter(int argc, char **argv)
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
-        const char *outs[] = {out}, *ins[] = {cycle, vehicle};
+        const char *outs[] = {out},
+                   *ins[] = {cli_cycle_file(cycle), cli_vehicle_file(vehicle)};
         if (cli_plan_outputs(outs, 1, ins, 2))
             return EXIT_OUTPUT;
     }

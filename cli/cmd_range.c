@@ -292,7 +292,8 @@ int cmd_range(int argc, char **argv)
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
-        const char *outs[] = {json, table, out}, *ins[] = {cycle, vehicle};
+        const char *outs[] = {json, table, out},
+                   *ins[] = {cli_cycle_file(cycle), cli_vehicle_file(vehicle)};
         if (cli_plan_outputs(outs, 3, ins, 2))
             return EXIT_OUTPUT;
     }

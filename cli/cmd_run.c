@@ -71,7 +71,8 @@ int cmd_run(int argc, char **argv)
     if (p)
         return p > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
-        const char *outs[] = {out, json}, *ins[] = {cycle, vehicle};
+        const char *outs[] = {out, json},
+                   *ins[] = {cli_cycle_file(cycle), cli_vehicle_file(vehicle)};
         if (cli_plan_outputs(outs, 2, ins, 2))
             return EXIT_OUTPUT;
     }

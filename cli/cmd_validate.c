@@ -180,8 +180,18 @@ int cmd_validate(int argc, char **argv)
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
+        /* the logs, the vehicle file and the mapping are all inputs */
         const char *outs[] = {out, series};
-        if (cli_plan_outputs(outs, 2, (const char *const *)c.logs.item, c.logs.n))
+        const char **ins = calloc((size_t)c.logs.n + 2, sizeof *ins);
+        if (!ins)
+            return EXIT_INPUT;
+        for (int i = 0; i < c.logs.n; i++)
+            ins[i] = c.logs.item[i];
+        ins[c.logs.n] = cli_vehicle_file(c.vehicle);
+        ins[c.logs.n + 1] = c.mapping;
+        int bad = cli_plan_outputs(outs, 2, ins, c.logs.n + 2);
+        free(ins);
+        if (bad)
             return EXIT_OUTPUT;
     }
     if (c.logs.n == 0) {

@@ -72,6 +72,21 @@ int cli_thermal_options(const char *cmd, lev_vehicle *veh, lev_run_options *o,
     return 0;
 }
 
+const char *cli_cycle_file(const char *spec)
+{
+    if (!spec || strcmp(spec, "-") == 0)
+        return NULL;
+    return !names_builtin(spec, lev_cycle_builtin_names(), 1) &&
+                   (is_file(spec) || looks_like_path(spec))
+               ? spec
+               : NULL;
+}
+
+const char *cli_vehicle_file(const char *spec)
+{
+    return spec && lev_vehicle_spec_is_file(spec) ? spec : NULL;
+}
+
 int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err)
 {
     if (!spec)

@@ -241,9 +241,22 @@ int cli_plan_outputs(const char *const *outs, int nouts,
     int nk = 0;
     for (int i = 0; i < nouts; i++) {
         const char *p = outs[i];
-        struct stat st;
+        struct stat st, lst0;
         if (!p || !*p || strcmp(p, "-") == 0)
             continue;
+        /* what cli_out_open would refuse later, after other outputs */
+        const char *base = strrchr(p, '/');
+        base = base ? base + 1 : p;
+        const char *why = strlen(p) >= sizeof ((cli_out *)0)->path ? "path too long"
+                          : strlen(base) + 8 > NAME_MAX ? strerror(ENAMETOOLONG)
+                                                        : NULL;
+        if (!why && lstat(p, &lst0) == 0 && S_ISLNK(lst0.st_mode) && stat(p, &st) != 0)
+            why = "a symlink whose target does not exist (levsim writes through a "
+                  "symlink, never replaces it)";
+        if (why) {
+            fprintf(stderr, "levsim: %s: cannot write: %s\n", p, why);
+            return -1;
+        }
         int exists = stat(p, &st) == 0;
         if (exists && S_ISDIR(st.st_mode)) {
             fprintf(stderr, "levsim: %s: cannot write: %s\n", p, strerror(EISDIR));

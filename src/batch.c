@@ -5,6 +5,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -133,6 +134,12 @@ int lev_workspace_new(size_t max_steps, lev_workspace **out, lev_error *err)
     w->have_model = 0;
     w->steps_run = 0;
     w->cap = max_steps ? max_steps : 1;
+    if (w->cap > SIZE_MAX / sizeof *w->steps) {
+        free(w);
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "",
+                        "a workspace of %zu steps is beyond the address space",
+                        max_steps);
+    }
     w->steps = malloc(w->cap * sizeof *w->steps);
     if (!w->steps) {
         free(w);
@@ -196,6 +203,8 @@ int lev_workspace_run(lev_workspace *w, const lev_trip *t,
                         "refused, or none was set)");
     if (!steps) {
         if (t->cycle.n > w->cap) {
+            if (t->cycle.n > SIZE_MAX / sizeof *w->steps)
+                return lev_fail(err, LEV_E_NOMEM, t->file, 0, "", "out of memory");
             lev_step *grown = realloc(w->steps, t->cycle.n * sizeof *grown);
             if (!grown)
                 return lev_fail(err, LEV_E_NOMEM, t->file, 0, "",
@@ -314,6 +323,14 @@ size_t lev_trips_run(const lev_model *m, const lev_trip *trips, size_t ntrips,
 {
     if (!res)
         return 0;
+    if (!m || !o || (ntrips && !trips)) {
+        for (size_t i = 0; i < ntrips; i++) {
+            res[i].value = NAN;
+            res[i].status = lev_fail(&res[i].err, LEV_E_INVALID, "", 0, "",
+                                     "lev_trips_run: no model, trips or options");
+        }
+        return 0;
+    }
     run_ctx c;
     memset(&c, 0, sizeof c);
     c.trips = trips;
@@ -384,6 +401,8 @@ typedef struct sweep_ctx {
     size_t *map;     /* job -> trip among the used ones                   */
     size_t nused;
     int whole;       /* a job is a whole combination                      */
+    size_t err_combo;        /* the combination of combo_err              */
+    size_t *trip_err_combo;  /* ntrips: the combination of each trip_err  */
     pthread_mutex_t lock;
 } sweep_ctx;
 
@@ -404,8 +423,11 @@ static void sweep_cell(sweep_ctx *c, size_t combo, size_t trip, int worker)
         w->refused = rc;
         if (rc) {
             pthread_mutex_lock(&c->lock);
-            if (!s->combo_err.message[0])
+            /* the first refusal in grid order, whatever thread finds it */
+            if (!s->combo_err.message[0] || combo < c->err_combo) {
                 s->combo_err = e;
+                c->err_combo = combo;
+            }
             s->combo_status[combo] = rc;
             pthread_mutex_unlock(&c->lock);
         }
@@ -424,8 +446,10 @@ static void sweep_cell(sweep_ctx *c, size_t combo, size_t trip, int worker)
     s->value[cell] = rc ? NAN : val;
     if (rc) {
         pthread_mutex_lock(&c->lock);
-        if (!s->trip_err[trip].message[0])
+        if (!s->trip_err[trip].message[0] || combo < c->trip_err_combo[trip]) {
             s->trip_err[trip] = e;
+            c->trip_err_combo[trip] = combo;
+        }
         pthread_mutex_unlock(&c->lock);
     }
 }
@@ -482,8 +506,10 @@ int lev_sweep_run(lev_sweep *s, int nthreads, lev_progress_fn progress,
     memset(&c, 0, sizeof c);
     c.s = s;
     c.map = malloc((s->ntrips ? s->ntrips : 1) * sizeof *c.map);
+    c.trip_err_combo = calloc(s->ntrips ? s->ntrips : 1, sizeof *c.trip_err_combo);
     nthreads = clamp_threads(nthreads);
-    int ok = s->value && s->status && s->combo_status && s->trip_err && c.map;
+    int ok = s->value && s->status && s->combo_status && s->trip_err && c.map &&
+             c.trip_err_combo;
     size_t nmax = 1;
     for (size_t i = 0; ok && i < s->ntrips; i++) {
         if (s->use && !s->use[i])
@@ -518,6 +544,7 @@ int lev_sweep_run(lev_sweep *s, int nthreads, lev_progress_fn progress,
         s->steps_run += lev_workspace_steps_run(ws[w]);
     workspaces_free(ws, nthreads);
     free(c.map);
+    free(c.trip_err_combo);
     if (!ok) {
         lev_sweep_free(s);
         return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
@@ -734,6 +761,9 @@ int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
     int met = LEV_METRIC_SOC_FINAL;
     if (metric && lev_metric_parse(metric, &met, err))
         return LEV_E_INVALID;
+    if (!isnan(soc0) && !(soc0 > 0.0 && soc0 <= 1.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "soc0",
+                        "must be in (0, 1], got %g", soc0);
     lev_param_set *ps = calloc(1, sizeof *ps);
     if (!ps)
         return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
@@ -795,6 +825,9 @@ int lev_fit_logs(const lev_vehicle *v, const char *const *logs, size_t n,
     if ((metric && lev_metric_parse(metric, &met, err)) ||
         (aggregate && lev_aggregate_parse(aggregate, &agg, err)))
         return LEV_E_INVALID;
+    if (!isnan(soc0) && !(soc0 > 0.0 && soc0 <= 1.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "soc0",
+                        "must be in (0, 1], got %g", soc0);
     for (int k = 0; k < 7; k++)
         figures[k] = NAN;
     for (size_t i = 0; i < n; i++)
@@ -877,9 +910,16 @@ int lev_fit_logs(const lev_vehicle *v, const char *const *logs, size_t n,
     }
     if (!rc) {
         lev_trips_run(m, trips, n, use, &co, nthreads, res, NULL, NULL, NULL);
-        for (size_t i = 0; i < n; i++)
-            if (use[i] && !res[i].status)
+        for (size_t i = 0; i < n; i++) {
+            if (!use[i])
+                continue;
+            if (!res[i].status) {
                 after[i] = res[i].value;
+            } else { /* fails at the fitted point: its status says why */
+                status[i] = res[i].status;
+                errs[i] = res[i].err;
+            }
+        }
         for (int k = 0; k < ps->n; k++) {
             x[k] = fr.x[k];
             at_bound[k] = fr.at_bound[k];

@@ -170,6 +170,10 @@ int lev_abi_check(lev_abi caller, lev_error *err)
     const size_t theirs[9] = {caller.vehicle, caller.model, caller.state,
                               caller.step, caller.summary, caller.cycle,
                               caller.error, caller.run_options, caller.key_info};
+    /* an error struct of another size is not written: the caller's is not
+     * ours */
+    if (caller.error != lib.error)
+        err = NULL;
     if (caller.version != lib.version)
         return lev_fail(err, LEV_E_ABI, "", 0, "",
                         "the program was compiled against the headers of ABI "

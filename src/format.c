@@ -36,15 +36,18 @@ static long double scale10(long double x, int k)
 
 static size_t fallback(double x, int digits, char *buf)
 {
-    int n = snprintf(buf, 40, "%.*g", digits, x);
-    return n > 0 ? (size_t)n : 0;
+    /* at most 17 digits: "-d.dddddddddddddddde-308" is 24 bytes */
+    int n = snprintf(buf, 32, "%.*g", digits, x);
+    return n > 0 ? (size_t)(n < 31 ? n : 31) : 0;
 }
 
 size_t lev_format_double(double x, int digits, char *buf)
 {
     if (digits < 1)
         digits = 1;
-    if (digits > 17 || !isfinite(x) || LDBL_MANT_DIG < 64)
+    if (digits > 17)
+        digits = 17; /* the documented range: buf holds 32 bytes */
+    if (!isfinite(x) || LDBL_MANT_DIG < 64)
         return fallback(x, digits, buf);
     char *p = buf;
     if (signbit(x)) {

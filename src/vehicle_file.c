@@ -2653,24 +2653,35 @@ int lev_vehicle_get(const lev_vehicle *v, const char *key, double *x,
     *x = NAN;
     int k = resolve_key(key);
     if (k < 0) {
+        if (strlen(key) >= 120)
+            return lev_fail(err, LEV_E_UNKNOWN, "", 0, key,
+                            "unknown key '%.60s...': no key is that long", key);
+        for (const char *q = key; *q; q++)
+            if (isspace((unsigned char)*q) || *q == '=')
+                return lev_fail(err, LEV_E_UNKNOWN, "", 0, key,
+                                "unknown key '%.200s' (a key is section.key, "
+                                "without spaces or '=')", key);
         /* the message of --set: the unknown section or key, the nearest */
         lev_vehicle *tmp = malloc(sizeof *tmp);
         if (!tmp)
             return lev_fail(err, LEV_E_NOMEM, "", 0, key, "out of memory");
         *tmp = *v;
-        char text[160];
-        snprintf(text, sizeof text, "%.140s=0", key);
-        int st = strchr(key, '=') ? LEV_OK : lev_vehicle_set(tmp, text, err);
+        char text[512];
+        snprintf(text, sizeof text, "%.400s=0", key);
+        lev_error e;
+        lev_error_clear(&e);
+        int st = lev_vehicle_set(tmp, text, &e);
         free(tmp);
-        if (st && err && strncmp(err->message, "--set: ", 7) == 0) {
-            /* not an option: the message without "--set: " */
-            lev_error copy = *err;
-            lev_fail(err, st, "", 0, copy.field, "%s", copy.message + 7 +
-                     (copy.field[0] ? strlen(copy.field) + 2 : 0));
-        }
-        if (st == LEV_OK) /* cannot happen: the key is unknown */
-            st = lev_fail(err, LEV_E_UNKNOWN, "", 0, key, "unknown key");
-        return st;
+        if (st == LEV_OK || st == LEV_E_INVALID)
+            st = LEV_E_UNKNOWN; /* (not a key of the table either way) */
+        /* "--set: KEY: text" -> "KEY: text" */
+        const char *m = e.message;
+        if (strncmp(m, "--set: ", 7) == 0)
+            m += 7;
+        size_t kl = strlen(key);
+        if (strncmp(m, key, kl) == 0 && m[kl] == ':' && m[kl + 1] == ' ')
+            m += kl + 2;
+        return lev_fail(err, st, "", 0, key, "%s", *m ? m : "unknown key");
     }
     const key_spec *s = &KEYS[k];
     if (s->act == A_LOCAL)

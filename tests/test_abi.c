@@ -42,6 +42,12 @@ int main(void)
     bigger.model += 8;
     CHECK_INT(lev_abi_check(bigger, &err), LEV_E_ABI);
     CHECK_CONTAINS(err.message, "lev_model");
+    /* an error struct of another size is left alone */
+    lev_abi small = me;
+    small.error -= 100;
+    lev_error_clear(&err);
+    CHECK_INT(lev_abi_check(small, &err), LEV_E_ABI);
+    CHECK(err.message[0] == '\0');
     lev_abi step = me;
     step.step -= 8;
     CHECK_INT(lev_abi_check(step, &err), LEV_E_ABI);

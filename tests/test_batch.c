@@ -310,6 +310,13 @@ static void test_sweep_and_fit(const lev_trip *trips)
     n = lev_trips_run(NULL, trips, 2, NULL, &o, 2, res, NULL, NULL, NULL);
     CHECK_INT(n, 0);
     CHECK_INT(res[0].status, LEV_E_INVALID);
+    n = lev_trips_run(&m, NULL, 2, NULL, &o, 2, res, NULL, NULL, NULL);
+    CHECK_INT(n, 0);
+    CHECK_INT(res[1].status, LEV_E_INVALID);
+    /* a workspace beyond the address space is refused, not wrapped */
+    lev_workspace *huge = NULL;
+    CHECK_INT(lev_workspace_new((size_t)-1 / 8, &huge, &err), LEV_E_NOMEM);
+    CHECK(huge == NULL);
     free(steps);
 }
 

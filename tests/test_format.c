@@ -82,6 +82,13 @@ int main(void)
         for (int d = 1; d <= 17; d++)
             one(special[i], d);
     char buf[64];
+    /* beyond 17 digits: 17 (the documented range), never past 32 bytes */
+    memset(buf, 'X', sizeof buf);
+    size_t nb = lev_format_double(-1.2345e-300, 30, buf);
+    CHECK(nb < 32 && buf[nb] == '\0' && buf[40] == 'X');
+    char ref[64];
+    snprintf(ref, sizeof ref, "%.17g", -1.2345e-300);
+    CHECK(strcmp(buf, ref) == 0);
     CHECK_INT(lev_format_double(1.5, 10, buf), 3);
     CHECK(strcmp(buf, "1.5") == 0);
     lev_format_double(INFINITY, 10, buf);

@@ -92,6 +92,16 @@ static void test_get_and_errors(void)
     CHECK(isnan(x));
     CHECK_INT(lev_vehicle_get(v, "vehicel.mass_kg", &x, &err), LEV_E_UNKNOWN);
     CHECK_INT(lev_vehicle_get(v, "mass_kg", &x, &err), LEV_E_UNKNOWN);
+    CHECK_INT(lev_vehicle_get(v, "vehicle.mass_kg ", &x, &err), LEV_E_UNKNOWN);
+    CHECK_INT(lev_vehicle_get(v, "vehicle.mass_kg=3", &x, &err), LEV_E_UNKNOWN);
+    {
+        char longkey[200];
+        memset(longkey, 'a', sizeof longkey);
+        memcpy(longkey, "vehicle.", 8);
+        longkey[sizeof longkey - 1] = '\0';
+        CHECK_INT(lev_vehicle_get(v, longkey, &x, &err), LEV_E_UNKNOWN);
+        CHECK_CONTAINS(err.message, "unknown key");
+    }
     CHECK_INT(lev_vehicle_get(v, "vehicle.tyre_width_mm", &x, &err), LEV_E_INVALID);
     CHECK_CONTAINS(err.message, "input");
     CHECK_INT(lev_vehicle_get(v, "vehicle.name", &x, &err), LEV_E_INVALID);

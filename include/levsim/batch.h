@@ -214,7 +214,7 @@ int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,
                    double *values, int *status, int *load_status,
                    lev_error *load_errs, lev_error *err);
 
-/* levsim fit in one call: the parameters "KEY=LO:HI[:START]" (specs)
+/* levsim fit in one call: the parameters "KEY=LO:HI[@START]" (specs)
  * fitted by Nelder-Mead (starts, max_evals per start; <= 0: the defaults)
  * on the trips with is_test[i] == 0, judged on the others.  Outputs: x and
  * at_bound per parameter; before and after, each trip's metric at the

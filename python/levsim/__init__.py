@@ -853,8 +853,12 @@ def fit(vehicle, logs, params, mapping=None, metric=None, aggregate="rms",
     for key, b in params.items():
         if isinstance(b, str):
             specs.append("%s=%s" % (key, b))
+        elif len(b) in (2, 3):  # lo, hi[, start]: "KEY=LO:HI[@START]"
+            specs.append("%s=%r:%r" % (key, float(b[0]), float(b[1])) +
+                         ("@%r" % float(b[2]) if len(b) == 3 else ""))
         else:
-            specs.append("%s=%s" % (key, ":".join(repr(float(x)) for x in b)))
+            raise ValueError("fit(): %s takes (lo, hi) or (lo, hi, start), not %r"
+                             % (key, b))
     keep_s = [ffi.new("char[]", s_.encode()) for s_ in specs]
     sarr = ffi.new("const char *[]", keep_s)
     npar = len(specs)
