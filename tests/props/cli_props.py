@@ -213,6 +213,10 @@ def main():
             for opt, path, kind in outs:
                 if kind in ("null", "dir", "nodir", "input") or opt == "dup":
                     continue
+                # an option given again later: the last one is the output
+                at = max(i for i, a in enumerate(argv) if a == opt)
+                if argv[at + 1] != path:
+                    continue
                 real = os.path.realpath(path)
                 if not os.path.isfile(real):
                     problems.append("exit 0 but no output %s" % path)
