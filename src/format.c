@@ -11,6 +11,7 @@
  * zeros dropped) follows C's rules for %g. */
 #include "internal.h"
 
+#include <fenv.h>
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
@@ -47,7 +48,9 @@ size_t lev_format_double(double x, int digits, char *buf)
         digits = 1;
     if (digits > 17)
         digits = 17; /* the documented range: buf holds 32 bytes */
-    if (!isfinite(x) || LDBL_MANT_DIG < 64)
+    /* the margin holds for round-to-nearest; printf follows the caller's
+     * rounding mode, and so does the fallback */
+    if (!isfinite(x) || LDBL_MANT_DIG < 64 || fegetround() != FE_TONEAREST)
         return fallback(x, digits, buf);
     char *p = buf;
     if (signbit(x)) {

@@ -4,6 +4,7 @@
 #include "check.h"
 #include "levsim/levsim.h"
 
+#include <fenv.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -82,6 +83,16 @@ int main(void)
         for (int d = 1; d <= 17; d++)
             one(special[i], d);
     char buf[64];
+    /* another rounding mode: printf's digits, not round-to-nearest's */
+    fesetround(FE_UPWARD);
+    for (int i = 0; i < 20000; i++) {
+        uint64_t u = next();
+        double x;
+        memcpy(&x, &u, sizeof x);
+        if (x == x)
+            one(x, 1 + (int)(u % 17));
+    }
+    fesetround(FE_TONEAREST);
     /* beyond 17 digits: 17 (the documented range), never past 32 bytes */
     memset(buf, 'X', sizeof buf);
     size_t nb = lev_format_double(-1.2345e-300, 30, buf);

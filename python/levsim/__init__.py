@@ -20,6 +20,7 @@ Errors raise levsim.Error subclasses with the library's status and message
 import math
 import numbers
 import os
+import re
 import threading
 
 import numpy as np
@@ -613,8 +614,16 @@ def _logs(logs):
 
 
 def _stem(path):
-    base = os.path.basename(path)
-    return base.rsplit(".", 1)[0] if "." in base else base
+    """A trip's name as the library gives it (log.c's stem_of): the file's
+    name after the last / or \\, without its last extension (a leading dot
+    is part of the name), "log" when nothing is left, at most 63 bytes."""
+    b = re.split(r"[/\\]", path)[-1]
+    dot = b.rfind(".")
+    if dot > 0:
+        b = b[:dot]
+    if not b:
+        b = "log"
+    return b.encode("utf-8", "surrogateescape")[:63].decode("utf-8", "ignore")
 
 
 def _threads(threads):
@@ -642,7 +651,10 @@ def validate(vehicle, logs, mapping=None, soc0=None, threads=None, set=None,
     values = values[: n * nk].reshape(n, nk)
     cols = {"trip": [], "file": paths, "status": [], "message": []}
     for i in range(n):
-        cols["trip"].append(_stem(paths[i]))
+        # as levsim validate --out: the trip's name, or its path when the
+        # log did not load
+        loaded = status[i] == 0 or not math.isnan(values[i, 0])
+        cols["trip"].append(_stem(paths[i]) if loaded else paths[i])
         cols["status"].append("ok" if status[i] == 0 else "failed")
         cols["message"].append("" if status[i] == 0 else _text(errs[i].message))
     for k, key in enumerate(VALIDATION_KEYS):
