@@ -316,10 +316,13 @@ static void run_job(void *c_, size_t j, int worker)
                                   &r->v, &r->err);
 }
 
-size_t lev_trips_run(const lev_model *m, const lev_trip *trips, size_t ntrips,
-                     const unsigned char *use, const lev_calib_options *o,
-                     int nthreads, lev_trip_result *res, lev_step **keep,
-                     lev_progress_fn progress, void *pctx)
+/* lev_trips_run on the workspaces `kept` (nkept of them, kept by the
+ * caller across calls), or on workspaces of its own when kept is NULL. */
+static size_t trips_run(const lev_model *m, const lev_trip *trips, size_t ntrips,
+                        const unsigned char *use, const lev_calib_options *o,
+                        int nthreads, lev_trip_result *res, lev_step **keep,
+                        lev_progress_fn progress, void *pctx,
+                        lev_workspace *const *kept, int nkept)
 {
     if (!res)
         return 0;
@@ -356,8 +359,18 @@ size_t lev_trips_run(const lev_model *m, const lev_trip *trips, size_t ntrips,
     nthreads = clamp_threads(nthreads);
     if ((size_t)nthreads > njobs)
         nthreads = njobs ? (int)njobs : 1;
-    int ok = m && trips && o && c.map &&
-             workspaces_new(c.ws, nthreads, keep ? 1 : nmax) == LEV_OK;
+    if (kept && nthreads > nkept)
+        nthreads = nkept;
+    size_t before[LEV_THREADS_MAX] = {0};
+    int ok = c.map != NULL;
+    if (ok && kept) {
+        for (int w = 0; w < nthreads; w++) {
+            c.ws[w] = kept[w];
+            before[w] = lev_workspace_steps_run(kept[w]);
+        }
+    } else if (ok) {
+        ok = workspaces_new(c.ws, nthreads, keep ? 1 : nmax) == LEV_OK;
+    }
     for (int w = 0; ok && w < nthreads; w++)
         ok = lev_workspace_set_model(c.ws[w], m, NULL) == LEV_OK;
     if (!ok) {
@@ -380,10 +393,20 @@ size_t lev_trips_run(const lev_model *m, const lev_trip *trips, size_t ntrips,
     }
     size_t total = 0;
     for (int w = 0; w < nthreads; w++)
-        total += lev_workspace_steps_run(c.ws[w]);
-    workspaces_free(c.ws, nthreads);
+        total += lev_workspace_steps_run(c.ws[w]) - before[w];
+    if (!kept)
+        workspaces_free(c.ws, nthreads);
     free(c.map);
     return total;
+}
+
+size_t lev_trips_run(const lev_model *m, const lev_trip *trips, size_t ntrips,
+                     const unsigned char *use, const lev_calib_options *o,
+                     int nthreads, lev_trip_result *res, lev_step **keep,
+                     lev_progress_fn progress, void *pctx)
+{
+    return trips_run(m, trips, ntrips, use, o, nthreads, res, keep, progress,
+                     pctx, NULL, 0);
 }
 
 /* ---- the grid -------------------------------------------------------------- */
@@ -558,6 +581,8 @@ struct lev_batch_fit_state {
     lev_vehicle veh;
     lev_model model;
     double *vals;     /* ntrips */
+    lev_workspace *ws[LEV_THREADS_MAX]; /* kept for every evaluation */
+    int nws;
 };
 
 int lev_batch_fit_init(lev_batch_fit *f, lev_error *err)
@@ -573,11 +598,28 @@ int lev_batch_fit_init(lev_batch_fit *f, lev_error *err)
     if (!f->base || !f->params || !f->trips || !f->ntrips)
         return lev_fail(err, LEV_E_INVALID, "", 0, "",
                         "lev_batch_fit_init: no vehicle, parameters or trips");
-    f->state = malloc(sizeof *f->state);
+    f->state = calloc(1, sizeof *f->state);
     f->res = calloc(f->ntrips, sizeof *f->res);
     if (f->state)
         f->state->vals = malloc(f->ntrips * sizeof *f->state->vals);
-    if (!f->state || !f->res || !f->state->vals) {
+    if (f->state && f->state->vals) {
+        /* one workspace per thread, for the fit's whole length */
+        size_t nmax = 1, nused = 0;
+        for (size_t i = 0; i < f->ntrips; i++)
+            if (!f->use || f->use[i]) {
+                nused++;
+                if (f->trips[i].cycle.n > nmax)
+                    nmax = f->trips[i].cycle.n;
+            }
+        int nw = clamp_threads(f->nthreads);
+        if ((size_t)nw > nused)
+            nw = nused ? (int)nused : 1;
+        if (workspaces_new(f->state->ws, nw, nmax) == LEV_OK)
+            f->state->nws = nw;
+        else
+            workspaces_free(f->state->ws, nw);
+    }
+    if (!f->state || !f->res || !f->state->vals || !f->state->nws) {
         lev_batch_fit_free(f);
         return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
     }
@@ -588,8 +630,10 @@ void lev_batch_fit_free(lev_batch_fit *f)
 {
     if (!f)
         return;
-    if (f->state)
+    if (f->state) {
         free(f->state->vals);
+        workspaces_free(f->state->ws, f->state->nws);
+    }
     free(f->state);
     free(f->res);
     f->state = NULL;
@@ -608,11 +652,14 @@ int lev_batch_fit_objective(void *ctx, const double *x, double *f,
     p->evals++;
     lev_error e;
     if (lev_param_apply(p->base, p->params, x, &st->veh, &e) ||
-        lev_model_init(&st->model, &st->veh, &e))
-        return LEV_OK; /* a vehicle the checks refuse */
-    p->steps_run += lev_trips_run(&st->model, p->trips, p->ntrips, p->use,
-                                  &p->opt, p->nthreads, p->res, NULL, NULL,
-                                  NULL);
+        lev_model_init(&st->model, &st->veh, &e)) {
+        if (p->on_eval) /* a vehicle the checks refuse: counted, told */
+            p->on_eval(p->on_eval_ctx, p->evals, p->best);
+        return LEV_OK;
+    }
+    p->steps_run += trips_run(&st->model, p->trips, p->ntrips, p->use, &p->opt,
+                              p->nthreads, p->res, NULL, NULL, NULL, st->ws,
+                              st->nws);
     int depleted = 0;
     for (size_t i = 0; i < p->ntrips; i++) {
         st->vals[i] = NAN;
