@@ -6,6 +6,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -729,7 +730,7 @@ static void validate_options(lev_calib_options *o, double soc0, int metric)
 int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
                       const char *mapping, double soc0, int nthreads,
                       double *values, int *status, lev_error *errs,
-                      lev_error *err)
+                      char *names, lev_error *err)
 {
     if (!v || (n && (!logs || !values || !status || !errs)))
         return lev_fail(err, LEV_E_INVALID, "", 0, "",
@@ -755,8 +756,12 @@ int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
         if (!use) {
             rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
         } else {
-            for (size_t i = 0; i < n; i++)
+            for (size_t i = 0; i < n; i++) {
                 use[i] = status[i] == LEV_OK;
+                if (names)
+                    snprintf(names + i * LEV_LOG_NAME_MAX, LEV_LOG_NAME_MAX, "%s",
+                             use[i] ? trips[i].name : "");
+            }
             lev_calib_options o;
             validate_options(&o, soc0, -1);
             lev_trips_run(m, trips, n, use, &o, nthreads, res, NULL, NULL, NULL);

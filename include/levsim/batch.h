@@ -190,12 +190,14 @@ void lev_batch_fit_free(lev_batch_fit *f);
  * soc0 is not NAN) with the mapping file (NULL: the columns' own names), on
  * nthreads threads: values[i * lev_validation_key_count() + k] is key k of
  * trip i (NAN where the trip failed or lacks the quantity), status[i] and
- * errs[i] say how trip i went.  Returns a status for the whole call (the
+ * errs[i] say how trip i went; names (NULL, or n * LEV_LOG_NAME_MAX bytes)
+ * receives each loaded trip's name ("" for a log that did not load).
+ * Returns a status for the whole call (the
  * vehicle, the mapping, memory). */
 int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
                       const char *mapping, double soc0, int nthreads,
                       double *values, int *status, lev_error *errs,
-                      lev_error *err);
+                      char *names, lev_error *err);
 
 /* The number of combinations of the grid "KEY=V1,V2,..." / "KEY=LO:HI:N"
  * specs over v (lev_param_add_grid's checks). */

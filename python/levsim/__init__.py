@@ -644,17 +644,18 @@ def validate(vehicle, logs, mapping=None, soc0=None, threads=None, set=None,
     status = ffi.new("int[]", max(1, n))
     errs = ffi.new("lev_error[]", max(1, n))
     err = _err()
+    names = ffi.new("char[]", max(1, n) * 64)  # LEV_LOG_NAME_MAX
     _check(lib.lev_validate_logs(v._v, arr, n, ffi.NULL if mapping is None else _enc(mapping),
                                  math.nan if soc0 is None else float(soc0),
                                  _threads(threads), ffi.from_buffer("double[]", values),
-                                 status, errs, err), err)
+                                 status, errs, names, err), err)
     values = values[: n * nk].reshape(n, nk)
     cols = {"trip": [], "file": paths, "status": [], "message": []}
     for i in range(n):
-        # as levsim validate --out: the trip's name, or its path when the
-        # log did not load
-        loaded = status[i] == 0 or not math.isnan(values[i, 0])
-        cols["trip"].append(_stem(paths[i]) if loaded else paths[i])
+        # as levsim validate --out: the trip's name (the library's), or its
+        # path when the log did not load
+        name = ffi.string(names + 64 * i).decode("utf-8", "replace")
+        cols["trip"].append(name or paths[i])
         cols["status"].append("ok" if status[i] == 0 else "failed")
         cols["message"].append("" if status[i] == 0 else _text(errs[i].message))
     for k, key in enumerate(VALIDATION_KEYS):

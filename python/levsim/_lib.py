@@ -117,7 +117,7 @@ int lev_threads_online(void);
 int lev_validate_logs(const lev_vehicle *v, const char *const *logs, size_t n,
                       const char *mapping, double soc0, int nthreads,
                       double *values, int *status, lev_error *errs,
-                      lev_error *err);
+                      char *names, lev_error *err);
 int lev_grid_count(const lev_vehicle *v, const char *const *specs, int nspecs,
                    size_t *count, lev_error *err);
 int lev_sweep_logs(const lev_vehicle *v, const char *const *logs, size_t n,

@@ -349,7 +349,11 @@ def main(argv=None):
         if opts["--scheduler"]:
             from dask.distributed import Client
             client = Client(opts["--scheduler"])
-        rows = run(jobs, client=client, batch=batch, workers=workers, frame=False)
+        try:
+            rows = run(jobs, client=client, batch=batch, workers=workers, frame=False)
+        finally:
+            if client is not None:
+                client.close()
     write_table(rows, opts["--out"])
     failed = [r for r in rows if r["status"] == "error"]
     for r in failed[:20]:
