@@ -107,18 +107,8 @@ int cmd_fit(int argc, char **argv)
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
-        /* the logs, the vehicle file and the mapping are all inputs */
         const char *outs[] = {out, vehicle_out};
-        const char **ins = calloc((size_t)c.logs.n + 2, sizeof *ins);
-        if (!ins)
-            return EXIT_INPUT;
-        for (int i = 0; i < c.logs.n; i++)
-            ins[i] = c.logs.item[i];
-        ins[c.logs.n] = cli_vehicle_file(c.vehicle);
-        ins[c.logs.n + 1] = c.mapping;
-        int bad = cli_plan_outputs(outs, 2, ins, c.logs.n + 2);
-        free(ins);
-        if (bad)
+        if (vc_cli_plan(&c, outs, 2))
             return EXIT_OUTPUT;
     }
     if (params.n == 0) {

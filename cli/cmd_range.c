@@ -175,7 +175,7 @@ static int write_json(const char *path, const lev_vehicle *v, const lev_cycle *c
     int nk = lev_range_key_count();
     double vals[64];
     if (nk > 64 || lev_range_values(r, g, o, vals, 64)) {
-        cli_out_release(&out);
+        cli_out_abort(&out);
         return -1;
     }
     for (int k = 0; k < nk; k++)

@@ -111,6 +111,8 @@ int cmd_sweep(int argc, char **argv)
     int pr = vc_cli_parse("sweep", argc, argv, extra, SWEEP_HELP, &c);
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
+    if (vc_cli_plan(&c, (const char *const[]){out}, 1))
+        return EXIT_OUTPUT;
     if (c.logs.n == 0) {
         fputs("levsim sweep: no log given: levsim sweep --param KEY=VALUES "
               "LOG... (see levsim sweep --help)\n",

@@ -59,7 +59,7 @@ static int write_table(const char *path, const lev_trip *trips,
     int nk = lev_validation_key_count();
     double vals[128];
     if (nk > 128) {
-        cli_out_release(&o);
+        cli_out_abort(&o);
         return -1;
     }
     fputs("trip,file,status,message", f);
@@ -180,18 +180,8 @@ int cmd_validate(int argc, char **argv)
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
-        /* the logs, the vehicle file and the mapping are all inputs */
         const char *outs[] = {out, series};
-        const char **ins = calloc((size_t)c.logs.n + 2, sizeof *ins);
-        if (!ins)
-            return EXIT_INPUT;
-        for (int i = 0; i < c.logs.n; i++)
-            ins[i] = c.logs.item[i];
-        ins[c.logs.n] = cli_vehicle_file(c.vehicle);
-        ins[c.logs.n + 1] = c.mapping;
-        int bad = cli_plan_outputs(outs, 2, ins, c.logs.n + 2);
-        free(ins);
-        if (bad)
+        if (vc_cli_plan(&c, outs, 2))
             return EXIT_OUTPUT;
     }
     if (c.logs.n == 0) {

@@ -100,8 +100,7 @@ int cli_load_cycle(const char *spec, double dt_s, lev_cycle *c, lev_error *err)
         free(text);
         return st;
     }
-    if (!names_builtin(spec, lev_cycle_builtin_names(), 1) &&
-        (is_file(spec) || looks_like_path(spec))) {
+    if (cli_cycle_file(spec)) {
         int st = cli_note_input(spec, err);
         return st ? st : lev_cycle_load(spec, dt_s, c, err);
     }

@@ -670,7 +670,7 @@ int write_summary_json(const char *path, const lev_vehicle *v,
     int n = lev_summary_key_count();
     double values[128];
     if (n > 128 || lev_summary_values(s, v, c, o, values, 128)) {
-        cli_out_release(&out);
+        cli_out_abort(&out);
         return -1;
     }
     for (int k = 0; k < n; k++)

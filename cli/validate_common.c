@@ -162,6 +162,22 @@ int vc_cli_parse(const char *cmd, int argc, char **argv,
     return 0;
 }
 
+int vc_cli_plan(const vc_cli *c, const char *const *outs, int nouts)
+{
+    const char **ins = calloc((size_t)c->logs.n + 2, sizeof *ins);
+    if (!ins) {
+        fputs("levsim: out of memory\n", stderr);
+        return -1;
+    }
+    for (int i = 0; i < c->logs.n; i++)
+        ins[i] = c->logs.item[i];
+    ins[c->logs.n] = cli_vehicle_file(c->vehicle);
+    ins[c->logs.n + 1] = c->mapping;
+    int bad = cli_plan_outputs(outs, nouts, ins, c->logs.n + 2);
+    free(ins);
+    return bad;
+}
+
 int vc_cli_setup(const char *cmd, vc_cli *c, lev_vehicle *veh,
                  lev_log_mapping *map, lev_trip_options *to,
                  lev_validate_options *vo)

@@ -76,6 +76,11 @@ typedef struct vc_cli {
 int vc_cli_parse(const char *cmd, int argc, char **argv,
                  const cli_option *extra, const char *help, vc_cli *c);
 
+/* cli_plan_outputs for the outputs of validate, sweep or fit, with the
+ * logs, the vehicle file and the mapping as the inputs.  0, or -1 (exit
+ * EXIT_OUTPUT). */
+int vc_cli_plan(const vc_cli *c, const char *const *outs, int nouts);
+
 /* The vehicle, the mapping and the trip and validation options from c.
  * Prints what is wrong; returns an exit status (EXIT_OK_ when usable). */
 int vc_cli_setup(const char *cmd, vc_cli *c, lev_vehicle *veh,

@@ -251,16 +251,21 @@ class Vehicle:
         _check(lib.lev_vehicle_get(self._v, key.encode(), out, err), err)
         return out[0]
 
+    def _own(self):
+        """Before a change: a buffer of its own (copy on write of a shared
+        preset), and the model to be built again."""
+        if self._shared:
+            buf = ffi.new("char[]", ABI.vehicle)
+            ffi.memmove(buf, self._buf, ABI.vehicle)
+            self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
+        self._model_buf = None
+
     def set(self, key, value):
         """Sets `key` as --set KEY=VALUE does: a number directly, a string or
         a list through the vehicle-file syntax.  The vehicle is unchanged
         when the value is refused."""
         err = _err()
-        if self._shared:  # copy on write
-            buf = ffi.new("char[]", ABI.vehicle)
-            ffi.memmove(buf, self._buf, ABI.vehicle)
-            self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
-        self._model_buf = None
+        self._own()
         if isinstance(value, np.ndarray) and value.ndim == 0:
             value = value.item()
         if isinstance(value, (numbers.Real, np.number)) and not isinstance(value, (bool, np.bool_)):
@@ -286,11 +291,7 @@ class Vehicle:
         """Applies "section.key=value" exactly as --set does (the value in
         the vehicle file's syntax: 300, "regen_first", [1.5, 2])."""
         err = _err()
-        if self._shared:
-            buf = ffi.new("char[]", ABI.vehicle)
-            ffi.memmove(buf, self._buf, ABI.vehicle)
-            self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
-        self._model_buf = None
+        self._own()
         _check(lib.lev_vehicle_set(self._v, str(assignment).encode(), err), err)
         return self
 
