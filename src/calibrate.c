@@ -202,10 +202,8 @@ static int parse_number(const char *b, const char *e, double *x)
     char buf[64];
     memcpy(buf, b, (size_t)(e - b));
     buf[e - b] = '\0';
-    char *end;
-    errno = 0;
-    double v = strtod(buf, &end);
-    if (*end != '\0' || errno == ERANGE || !isfinite(v))
+    double v = 0.0;
+    if (lev_scan_double(buf, (size_t)(e - b), &v))
         return -1;
     *x = v;
     return 0;

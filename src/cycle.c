@@ -2,6 +2,7 @@
  * the built-in cycles (CSV text embedded by cmake/cycles.cmake, read with the
  * same parser as user files).  Load-time code: clarity over speed. */
 #include "internal.h"
+#include "csv.h"
 
 #include <ctype.h>
 #include <math.h>
@@ -108,11 +109,6 @@ double lev_cycle_distance_m(const lev_cycle *c)
 /* ------------------------------------------------------------------ */
 /* Small text helpers                                                   */
 /* ------------------------------------------------------------------ */
-
-static int is_blank(char ch)
-{
-    return ch == ' ' || ch == '\t';
-}
 
 /* Copies [b, e) into dst (size bytes), truncating. */
 static void copy_span(char *dst, size_t size, const char *b, const char *e)
@@ -225,89 +221,45 @@ static void csv_data_free(csv_data *d)
     memset(d, 0, sizeof *d);
 }
 
-/* One logical line: [b, e) without the line break and surrounding blanks. */
-typedef struct csv_line {
-    const char *b, *e;
-    int number;
-} csv_line;
-
-/* Advances *pos to the next line that is neither blank nor a comment.
- * Returns 0 at the end of the text. */
-static int next_line(const char **pos, int *number, csv_line *out)
+/* Explains a record that has no comma where one is expected. */
+static int separator_error(lev_error *err, const csv_reader *r, int line,
+                           const char *field)
 {
-    const char *p = *pos;
-    while (*p) {
-        const char *b = p;
-        while (*p && *p != '\n')
-            p++;
-        const char *e = p;
-        if (*p == '\n')
-            p++;
-        (*number)++;
-        if (e > b && e[-1] == '\r')
-            e--;
-        while (b < e && is_blank(*b))
-            b++;
-        while (e > b && is_blank(e[-1]))
-            e--;
-        if (b == e || *b == '#')
-            continue;
-        out->b = b;
-        out->e = e;
-        out->number = *number;
-        *pos = p;
-        return 1;
-    }
-    *pos = p;
-    return 0;
-}
-
-/* Explains a line that has no comma where one is expected. */
-static int separator_error(lev_error *err, const char *file, int line,
-                           const char *field, const csv_line *ln)
-{
-    const char *semi = memchr(ln->b, ';', (size_t)(ln->e - ln->b));
-    const char *tab = memchr(ln->b, '\t', (size_t)(ln->e - ln->b));
-    if (semi)
-        return lev_fail(err, LEV_E_PARSE, file, line, field,
+    const char *sep = csv_other_separator(r);
+    if (sep && sep[0] == 's')
+        return lev_fail(err, LEV_E_PARSE, r->file, line, field,
                         "expected ',' between fields; this looks like a "
                         "semicolon-separated file (separate fields with ',' "
                         "and write decimals with '.')");
-    if (tab)
-        return lev_fail(err, LEV_E_PARSE, file, line, field,
+    if (sep)
+        return lev_fail(err, LEV_E_PARSE, r->file, line, field,
                         "expected ',' between fields; this looks like a "
                         "tab-separated file (separate fields with ',')");
     return LEV_OK;
 }
 
-static int parse_header(const csv_line *ln, const char *file, csv_header *h,
-                        lev_error *err)
+/* f holds the header's first nf (at most CYCLE_MAX_COLS + 1) fields: a
+ * fourth column is always an unknown name or a repeat. */
+static int parse_header(const csv_reader *r, const csv_field *f, int nf,
+                        csv_header *h, lev_error *err)
 {
+    const char *file = r->file;
     memset(h, 0, sizeof *h);
     h->time_col = h->speed_col = h->grade_col = -1;
 
-    if (!memchr(ln->b, ',', (size_t)(ln->e - ln->b))) {
-        int rc = separator_error(err, file, ln->number, "", ln);
+    if (nf == 1) {
+        int rc = separator_error(err, r, r->line, "");
         if (rc)
             return rc;
     }
 
-    const char *p = ln->b;
     int col = 0;
-    for (;;) {
-        const char *fb = p;
-        while (p < ln->e && *p != ',')
-            p++;
-        const char *fe = p;
-        while (fb < fe && is_blank(*fb))
-            fb++;
-        while (fe > fb && is_blank(fe[-1]))
-            fe--;
-
+    for (; col < nf && col <= CYCLE_MAX_COLS; col++) {
+        const char *fb = f[col].b, *fe = f[col].e;
         char name[64];
-        copy_span(name, sizeof name, fb, fe);
+        csv_text(&f[col], name, sizeof name);
         if (fb == fe)
-            return lev_fail(err, LEV_E_PARSE, file, ln->number, "",
+            return lev_fail(err, LEV_E_PARSE, file, r->line, "",
                             "header column %d has no name; %s", col + 1,
                             accepted_columns);
 
@@ -317,7 +269,7 @@ static int parse_header(const csv_line *ln, const char *file, csv_header *h,
             if (span_equal_ci(fb, fe, known_columns[k].name))
                 role = known_columns[k].role;
         if (role < 0)
-            return lev_fail(err, LEV_E_PARSE, file, ln->number, name,
+            return lev_fail(err, LEV_E_PARSE, file, r->line, name,
                             "unknown column '%s'; %s", name, accepted_columns);
 
         int *slot = NULL;
@@ -329,29 +281,24 @@ static int parse_header(const csv_line *ln, const char *file, csv_header *h,
         default: slot = &h->grade_col; what = "grade"; break;
         }
         if (*slot >= 0)
-            return lev_fail(err, LEV_E_PARSE, file, ln->number, name,
+            return lev_fail(err, LEV_E_PARSE, file, r->line, name,
                             "column '%s' repeats the %s already given by "
                             "column '%s'; give only one %s column",
                             name, what, h->name[*slot], what);
         if (col >= CYCLE_MAX_COLS) /* unreachable: a repeat is caught above */
-            return lev_fail(err, LEV_E_PARSE, file, ln->number, name,
+            return lev_fail(err, LEV_E_PARSE, file, r->line, name,
                             "too many columns; %s", accepted_columns);
         *slot = col;
         h->role[col] = role;
-        copy_span(h->name[col], sizeof h->name[col], fb, fe);
-        col++;
-
-        if (p >= ln->e)
-            break;
-        p++; /* skip ',' */
+        csv_text(&f[col], h->name[col], sizeof h->name[col]);
     }
     h->ncols = col;
 
     if (h->time_col < 0)
-        return lev_fail(err, LEV_E_PARSE, file, ln->number, "time_s",
+        return lev_fail(err, LEV_E_PARSE, file, r->line, "time_s",
                         "no time column; %s", accepted_columns);
     if (h->speed_col < 0)
-        return lev_fail(err, LEV_E_PARSE, file, ln->number, "speed_kmh",
+        return lev_fail(err, LEV_E_PARSE, file, r->line, "speed_kmh",
                         "no speed column (speed_kmh or speed_mps); %s",
                         accepted_columns);
     h->speed_role = h->role[h->speed_col];
@@ -380,75 +327,61 @@ static int grow(csv_data *d)
     return LEV_OK;
 }
 
-/* Parses one numeric field [fb, fe) (blanks already trimmed at the ends of
- * the line, not around commas). */
-static int parse_number(const char *fb, const char *fe, double *out,
-                        const char *file, int line, const char *col,
-                        const csv_line *ln, lev_error *err)
+/* Parses one numeric field. */
+static int parse_number(const csv_field *fd, double *out, const csv_reader *r,
+                        const char *col, lev_error *err)
 {
     char buf[128];
-    while (fb < fe && is_blank(*fb))
-        fb++;
-    while (fe > fb && is_blank(fe[-1]))
-        fe--;
-    if (fb == fe)
-        return lev_fail(err, LEV_E_PARSE, file, line, col,
+    int line = r->line;
+    if (fd->b == fd->e)
+        return lev_fail(err, LEV_E_PARSE, r->file, line, col,
                         "empty field: a number is expected");
-    if ((size_t)(fe - fb) >= sizeof buf)
-        return lev_fail(err, LEV_E_PARSE, file, line, col,
+    if ((size_t)(fd->e - fd->b) >= sizeof buf)
+        return lev_fail(err, LEV_E_PARSE, r->file, line, col,
                         "field too long for a number");
-    copy_span(buf, sizeof buf, fb, fe);
-    char *end = NULL;
-    double x = strtod(buf, &end);
-    if (end == buf || *end != '\0') {
+    csv_text(fd, buf, sizeof buf);
+    double x = 0.0;
+    int bad = csv_number(fd, &x);
+    if (bad == 1) {
         if (strchr(buf, ';')) {
-            int rc = separator_error(err, file, line, col, ln);
+            int rc = separator_error(err, r, line, col);
             if (rc)
                 return rc;
         }
-        return lev_fail(err, LEV_E_PARSE, file, line, col,
+        return lev_fail(err, LEV_E_PARSE, r->file, line, col,
                         "'%s' is not a number", buf);
     }
-    if (!isfinite(x))
-        return lev_fail(err, LEV_E_INVALID, file, line, col,
+    if (bad)
+        return lev_fail(err, LEV_E_INVALID, r->file, line, col,
                         "'%s' is not a finite number", buf);
     *out = x;
     return LEV_OK;
 }
 
-static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
-                     csv_data *d, lev_error *err)
+static int parse_row(const csv_reader *r, const csv_field *f, int nf,
+                     const csv_header *h, csv_data *d, lev_error *err)
 {
-    /* count the fields first so that a ragged row is reported as such */
-    int nf = 1;
-    for (const char *p = ln->b; p < ln->e; p++)
-        nf += *p == ',';
+    const char *file = r->file;
     if (nf != h->ncols) {
-        int rc = separator_error(err, file, ln->number, "", ln);
+        int rc = separator_error(err, r, r->line, "");
         if (rc)
             return rc;
         if (nf > h->ncols)
-            return lev_fail(err, LEV_E_PARSE, file, ln->number, "",
+            return lev_fail(err, LEV_E_PARSE, file, r->line, "",
                             "row has %d fields but the header has %d (a "
                             "decimal comma, as in 12,5, also gives this: "
                             "write decimals with '.')",
                             nf, h->ncols);
-        return lev_fail(err, LEV_E_PARSE, file, ln->number, "",
+        return lev_fail(err, LEV_E_PARSE, file, r->line, "",
                         "row has %d fields but the header has %d", nf,
                         h->ncols);
     }
 
     double val[CYCLE_MAX_COLS] = {0};
-    const char *p = ln->b;
     for (int c = 0; c < h->ncols; c++) {
-        const char *fb = p;
-        while (p < ln->e && *p != ',')
-            p++;
-        int rc = parse_number(fb, p, &val[c], file, ln->number, h->name[c],
-                              ln, err);
+        int rc = parse_number(&f[c], &val[c], r, h->name[c], err);
         if (rc)
             return rc;
-        p++; /* skip ',' (or the end) */
     }
 
     double t = val[h->time_col];
@@ -456,16 +389,16 @@ static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
     const char *tname = h->name[h->time_col];
     const char *vname = h->name[h->speed_col];
     if (d->n > 0 && !(t > d->t_s[d->n - 1]))
-        return lev_fail(err, LEV_E_INVALID, file, ln->number, tname,
+        return lev_fail(err, LEV_E_INVALID, file, r->line, tname,
                         "time %g s is not after %g s of line %d: time must "
                         "increase strictly",
                         t, d->t_s[d->n - 1], d->line[d->n - 1]);
     double v_kmh = h->speed_role == COL_SPEED_KMH ? v : v * 3.6;
     if (v < 0.0)
-        return lev_fail(err, LEV_E_INVALID, file, ln->number, vname,
+        return lev_fail(err, LEV_E_INVALID, file, r->line, vname,
                         "negative speed %g", v);
     if (v_kmh > CYCLE_SPEED_MAX_KMH)
-        return lev_fail(err, LEV_E_INVALID, file, ln->number, vname,
+        return lev_fail(err, LEV_E_INVALID, file, r->line, vname,
                         "speed %g is above the %g km/h limit", v,
                         CYCLE_SPEED_MAX_KMH);
 
@@ -477,7 +410,7 @@ static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
         case COL_GRADE_PCT:
             g = atan(x / 100.0);
             if (!(fabs(g) < CYCLE_GRADE_MAX_RAD))
-                return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
+                return lev_fail(err, LEV_E_INVALID, file, r->line, gname,
                                 "grade %g %% is steeper than the model "
                                 "takes: at most %.4g %% (%g rad) either way",
                                 x, 100.0 * tan(CYCLE_GRADE_MAX_RAD),
@@ -485,12 +418,12 @@ static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
             break;
         case COL_GRADE_RAD:
             if (fabs(x) >= 2.0 * atan(1.0))
-                return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
+                return lev_fail(err, LEV_E_INVALID, file, r->line, gname,
                                 "grade %g rad is not between -pi/2 and pi/2 "
                                 "(the model takes at most %g rad either way)",
                                 x, CYCLE_GRADE_MAX_RAD);
             if (!(fabs(x) < CYCLE_GRADE_MAX_RAD))
-                return lev_fail(err, LEV_E_INVALID, file, ln->number, gname,
+                return lev_fail(err, LEV_E_INVALID, file, r->line, gname,
                                 "grade %g rad is steeper than the model "
                                 "takes: at most %g rad (%.4g %%) either way",
                                 x, CYCLE_GRADE_MAX_RAD,
@@ -502,12 +435,12 @@ static int parse_row(const csv_line *ln, const char *file, const csv_header *h,
     }
 
     if (d->n == d->cap && grow(d))
-        return lev_fail(err, LEV_E_NOMEM, file, ln->number, "",
+        return lev_fail(err, LEV_E_NOMEM, file, r->line, "",
                         "out of memory");
     d->t_s[d->n] = t;
     d->v_mps[d->n] = h->speed_role == COL_SPEED_KMH ? v / 3.6 : v;
     d->g[d->n] = g;
-    d->line[d->n] = ln->number;
+    d->line[d->n] = r->line;
     d->n++;
     return LEV_OK;
 }
@@ -680,35 +613,40 @@ static int parse_cycle(const char *text, const char *file, const char *name,
     if (rc)
         return rc;
 
-    const char *pos = text;
-    if ((unsigned char)pos[0] == 0xEF && (unsigned char)pos[1] == 0xBB &&
-        (unsigned char)pos[2] == 0xBF)
-        pos += 3; /* UTF-8 byte order mark */
-
-    int number = 0;
-    csv_line ln;
-    if (!next_line(&pos, &number, &ln))
+    csv_reader rd;
+    csv_start(&rd, text, file);
+    csv_field f[CYCLE_MAX_COLS + 1];
+    int nf = 0;
+    rc = csv_next(&rd, f, CYCLE_MAX_COLS + 1, &nf, err);
+    if (rc)
+        return rc;
+    if (nf == 0)
         return lev_fail(err, LEV_E_PARSE, file, 0, "",
                         "empty cycle: no header row (expected e.g. "
                         "'time_s,speed_kmh')");
     csv_header h;
-    rc = parse_header(&ln, file, &h, err);
+    rc = parse_header(&rd, f, nf, &h, err);
     if (rc)
         return rc;
-    int header_line = ln.number;
+    int header_line = rd.line, last_line = rd.line;
 
     csv_data d = {0};
-    while (next_line(&pos, &number, &ln)) {
-        rc = parse_row(&ln, file, &h, &d, err);
+    for (;;) {
+        rc = csv_next(&rd, f, CYCLE_MAX_COLS + 1, &nf, err);
+        if (!rc && nf == 0)
+            break;
+        if (!rc)
+            rc = parse_row(&rd, f, nf, &h, &d, err);
         if (rc) {
             csv_data_free(&d);
             return rc;
         }
+        last_line = rd.line;
     }
     return finish_cycle(&d, file, name, dt_s, h.grade_col >= 0,
                         h.grade_role == COL_ELEVATION_M,
                         h.grade_col >= 0 ? h.name[h.grade_col] : "",
-                        h.name[h.time_col], d.n ? ln.number : header_line, out,
+                        h.name[h.time_col], d.n ? last_line : header_line, out,
                         err);
 }
 

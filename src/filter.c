@@ -86,9 +86,7 @@ int lev_filter_parse(const char *text, const char *field,
         return lev_fail(err, LEV_E_PARSE, "", 0, field,
                         "order '%s' is not a whole number", part[2]);
     if (f.kind == LEV_FILTER_HAMPEL) {
-        char *end;
-        f.threshold = strtod(part[2], &end);
-        if (end == part[2] || *end != '\0' || !isfinite(f.threshold))
+        if (lev_scan_double(part[2], strlen(part[2]), &f.threshold))
             return lev_fail(err, LEV_E_PARSE, "", 0, field,
                             "threshold '%s' is not a number", part[2]);
     }

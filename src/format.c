@@ -12,10 +12,12 @@
 #include "internal.h"
 
 #include <fenv.h>
+#include <locale.h>
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* 10^0 .. 10^27 are exact in a 64-bit significand (5^27 < 2^64). */
@@ -39,6 +41,14 @@ static size_t fallback(double x, int digits, char *buf)
 {
     /* at most 17 digits: "-d.dddddddddddddddde-308" is 24 bytes */
     int n = snprintf(buf, 32, "%.*g", digits, x);
+    /* the text is the file's, not the locale's: a decimal comma becomes
+     * the point */
+    const char *radix = localeconv()->decimal_point;
+    if (n > 0 && radix && radix[0] && radix[0] != '.' && !radix[1]) {
+        char *c = memchr(buf, radix[0], (size_t)n);
+        if (c)
+            *c = '.';
+    }
     return n > 0 ? (size_t)(n < 31 ? n : 31) : 0;
 }
 
@@ -137,4 +147,132 @@ size_t lev_format_double(double x, int digits, char *buf)
     }
     *p = '\0';
     return (size_t)(p - buf);
+}
+
+/* ------------------------------------------------------------------ */
+/* Text to number                                                       */
+/* ------------------------------------------------------------------ */
+
+/* 10^0 .. 10^22 are exact doubles (5^22 < 2^53). */
+static const double D10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                               1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                               1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+static int word_ci(const char *p, const char *e, const char *w)
+{
+    size_t n = strlen(w);
+    if ((size_t)(e - p) != n)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        if ((p[i] | 0x20) != w[i])
+            return 0;
+    return 1;
+}
+
+/* The slow path: strtod on a copy, with the point the C locale in force
+ * expects (a program that calls setlocale must not change what a file
+ * means). */
+static int scan_strtod(const char *s, size_t len, double *x)
+{
+    char buf[512];
+    if (len >= sizeof buf)
+        return 1;
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    const char *radix = localeconv()->decimal_point;
+    if (radix && radix[0] && radix[0] != '.' && !radix[1]) {
+        char *dot = memchr(buf, '.', len);
+        if (dot)
+            *dot = radix[0];
+    }
+    char *end = NULL;
+    double d = strtod(buf, &end);
+    if (end != buf + len)
+        return 1;
+    if (isinf(d))
+        return 3;
+    *x = d;
+    return 0;
+}
+
+int lev_scan_double(const char *s, size_t len, double *x)
+{
+    const char *p = s, *e = s + len;
+    int neg = 0;
+    if (p < e && (*p == '+' || *p == '-'))
+        neg = *p++ == '-';
+    if (p < e && ((*p | 0x20) == 'n' || (*p | 0x20) == 'i')) {
+        if (word_ci(p, e, "nan"))
+            return 2;
+        if (word_ci(p, e, "inf") || word_ci(p, e, "infinity"))
+            return 3;
+        return 1;
+    }
+    uint64_t m = 0;
+    int nd = 0, digits = 0, dexp = 0, cut = 0;
+    while (p < e && *p >= '0' && *p <= '9') {
+        int d = *p++ - '0';
+        digits++;
+        if (m == 0 && d == 0)
+            continue;
+        if (nd < 19) {
+            m = m * 10 + (uint64_t)d;
+            nd++;
+        } else {
+            dexp++;
+            cut |= d;
+        }
+    }
+    if (p < e && *p == '.') {
+        p++;
+        while (p < e && *p >= '0' && *p <= '9') {
+            int d = *p++ - '0';
+            digits++;
+            if (m == 0 && d == 0) {
+                dexp--;
+                continue;
+            }
+            if (nd < 19) {
+                m = m * 10 + (uint64_t)d;
+                nd++;
+                dexp--;
+            } else {
+                cut |= d;
+            }
+        }
+    }
+    if (!digits)
+        return 1;
+    long ex = 0;
+    if (p < e && (*p | 0x20) == 'e') {
+        p++;
+        int eneg = 0;
+        if (p < e && (*p == '+' || *p == '-'))
+            eneg = *p++ == '-';
+        if (!(p < e && *p >= '0' && *p <= '9'))
+            return 1;
+        while (p < e && *p >= '0' && *p <= '9') {
+            if (ex < 100000)
+                ex = ex * 10 + (*p - '0');
+            p++;
+        }
+        if (eneg)
+            ex = -ex;
+    }
+    if (p != e)
+        return 1;
+    if (m == 0) { /* every digit a zero, whatever the exponent */
+        *x = neg ? -0.0 : 0.0;
+        return 0;
+    }
+    long k = dexp + ex;
+    if (!cut && m <= ((uint64_t)1 << 53) && k >= -22 && k <= 22 &&
+        fegetround() == FE_TONEAREST) {
+        /* Clinger's fast path: both operands exact, one rounding */
+        double d = (double)m;
+        d = k < 0 ? d / D10[-k] : d * D10[k];
+        *x = neg ? -d : d;
+        return 0;
+    }
+    return scan_strtod(s, len, x);
 }

@@ -19,6 +19,12 @@ int lev_fail(lev_error *err, int status, const char *file, int line,
  * distance would turn it into infinity (1 mm). */
 #define LEV_MIN_DISTANCE_M 1e-3
 
+/* Text [s, s + len) as a double, whatever the C locale: 0, or 1 (not a
+ * decimal number: [+-] digits [. digits] [e [+-] digits], digits on one
+ * side of the point at least), 2 (NaN), 3 (infinity or beyond a double's
+ * range).  The value is strtod's, bit for bit (format.c). */
+int lev_scan_double(const char *s, size_t len, double *x);
+
 /* Reads a whole file into a NUL-terminated malloc'd buffer. */
 int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
 

@@ -1,6 +1,7 @@
 /* Road-test logs: the column mapping and the CSV reader.  Load-time code:
  * clarity over speed.  Cleaning is log_clean.c, GPS log_gps.c. */
 #include "log_internal.h"
+#include "csv.h"
 
 #include <ctype.h>
 #include <math.h>
@@ -413,101 +414,23 @@ void lev_log_copy_meta(lev_log *dst, const lev_log *src)
 /* CSV reader                                                           */
 /* ------------------------------------------------------------------ */
 
-typedef struct span {
-    const char *b, *e;
-} span;
-
-/* Splits the line [b, e) at commas outside double quotes.  Quotes around a
- * field are removed from its span (a doubled quote inside stays as it is:
- * only unmapped, free-text columns can hold one).  Returns the number of
- * fields, or -1 when there are more than max. */
-static int split_fields(const char *b, const char *e, span *f, int max)
-{
-    int n = 0;
-    const char *p = b;
-    for (;;) {
-        if (n >= max)
-            return -1;
-        const char *fb = p;
-        int quoted = 0;
-        while (p < e && (*p == ' ' || *p == '\t'))
-            p++;
-        if (p < e && *p == '"') {
-            quoted = 1;
-            fb = ++p;
-            while (p < e) {
-                if (*p == '"' && p + 1 < e && p[1] == '"')
-                    p += 2;
-                else if (*p == '"')
-                    break;
-                else
-                    p++;
-            }
-        }
-        const char *fe;
-        if (quoted) {
-            fe = p;
-            if (p < e)
-                p++; /* closing quote */
-            while (p < e && *p != ',')
-                p++;
-        } else {
-            while (p < e && *p != ',')
-                p++;
-            fe = p;
-        }
-        trim(&fb, &fe);
-        f[n].b = fb;
-        f[n].e = fe;
-        n++;
-        if (p >= e)
-            break;
-        p++; /* the comma */
-    }
-    return n;
-}
-
-/* One logical line: [b, e) without the line break and surrounding blanks. */
-static int next_line(const char **pos, int *number, span *out)
-{
-    const char *p = *pos;
-    while (*p) {
-        const char *b = p;
-        while (*p && *p != '\n')
-            p++;
-        const char *e = p;
-        if (*p == '\n')
-            p++;
-        (*number)++;
-        trim(&b, &e);
-        if (b == e || *b == '#')
-            continue;
-        out->b = b;
-        out->e = e;
-        *pos = p;
-        return 1;
-    }
-    *pos = p;
-    return 0;
-}
-
 /* Largest magnitude of any logged quantity in SI units. */
 #define LOG_VALUE_MAX_SI 1e12
 
-static int parse_field(span f, double *out, const char *file, int line,
-                       const char *col, lev_error *err)
+static int parse_field(const csv_field *f, double *out, const char *file,
+                       int line, const char *col, lev_error *err)
 {
     char buf[LOG_FIELD_MAX];
-    if (f.b == f.e)
+    if (f->b == f->e)
         return lev_fail(err, LEV_E_PARSE, file, line, col,
                         "empty field: a number is expected");
-    if ((size_t)(f.e - f.b) >= sizeof buf)
+    if ((size_t)(f->e - f->b) >= sizeof buf)
         return lev_fail(err, LEV_E_PARSE, file, line, col,
                         "field too long for a number");
-    copy_span(buf, sizeof buf, f.b, f.e);
-    char *end = NULL;
-    double x = strtod(buf, &end);
-    if (end == buf || *end != '\0') {
+    csv_text(f, buf, sizeof buf);
+    double x = 0.0;
+    int bad = csv_number(f, &x);
+    if (bad == 1) {
         if (strchr(buf, ';'))
             return lev_fail(err, LEV_E_PARSE, file, line, col,
                             "'%s' is not a number: this looks like a "
@@ -517,7 +440,7 @@ static int parse_field(span f, double *out, const char *file, int line,
         return lev_fail(err, LEV_E_PARSE, file, line, col,
                         "'%s' is not a number", buf);
     }
-    if (!isfinite(x))
+    if (bad)
         return lev_fail(err, LEV_E_INVALID, file, line, col,
                         "'%s' is not a finite number (NaN and infinity are "
                         "not accepted: remove the row or fill the value)",
@@ -685,22 +608,29 @@ static int grow(lev_log *log, reader *r)
     return LEV_OK;
 }
 
-static int parse_rows(reader *r, const char **pos, int *number, span *f,
-                      lev_log *log, int hline)
+static int parse_rows(reader *r, csv_reader *rd, csv_field *f, lev_log *log,
+                      int hline)
 {
-    span ln;
-    while (next_line(pos, number, &ln)) {
-        int nf = split_fields(ln.b, ln.e, f, LOG_COLS_MAX);
+    for (;;) {
+        int nf = 0;
+        int rc = csv_next(rd, f, LOG_COLS_MAX, &nf, r->err);
+        if (rc)
+            return rc;
+        if (nf == 0)
+            break;
+        int line = rd->line;
+        int *number = &line;
         if (nf != r->ncols) {
-            if (nf == 1 && memchr(ln.b, ';', (size_t)(ln.e - ln.b)))
+            if (nf == 1 && memchr(rd->rec_b, ';', (size_t)(rd->rec_e - rd->rec_b)))
                 return lev_fail(r->err, LEV_E_PARSE, r->file, *number, "",
                                 "expected ',' between fields; this looks "
                                 "like a semicolon-separated file");
             return lev_fail(r->err, LEV_E_PARSE, r->file, *number, "",
                             "row has %s%d fields but the header (line %d) "
                             "has %d",
-                            nf < 0 ? "more than " : "",
-                            nf < 0 ? LOG_COLS_MAX : nf, hline, r->ncols);
+                            nf > LOG_COLS_MAX ? "more than " : "",
+                            nf > LOG_COLS_MAX ? LOG_COLS_MAX : nf, hline,
+                            r->ncols);
         }
         if (log->n == r->cap && grow(log, r))
             return lev_fail(r->err, LEV_E_NOMEM, r->file, *number, "",
@@ -714,8 +644,8 @@ static int parse_rows(reader *r, const char **pos, int *number, span *f,
                 log->q[q][log->n] = NAN; /* empty: bridged or dropped later */
                 continue;
             }
-            int rc = parse_field(f[c], &x, r->file, *number, r->names[c],
-                                 r->err);
+            rc = parse_field(&f[c], &x, r->file, *number, r->names[c],
+                             r->err);
             if (rc)
                 return rc;
             double si = to_si(r->unit[q], x);
@@ -828,32 +758,33 @@ int lev_log_parse(const char *text, const char *file,
     if (!text)
         return lev_fail(err, LEV_E_INVALID, file, 0, "", "no text given");
 
-    const char *pos = text;
-    if ((unsigned char)pos[0] == 0xEF && (unsigned char)pos[1] == 0xBB &&
-        (unsigned char)pos[2] == 0xBF)
-        pos += 3;
-    int number = 0;
-    span ln;
-    if (!next_line(&pos, &number, &ln))
-        return lev_fail(err, LEV_E_PARSE, file, 0, "",
-                        "empty log: no header row (expected column names "
-                        "such as 'time_s,speed_kmh')");
-    int hline = number;
+    csv_reader rd;
+    csv_start(&rd, text, file);
+    csv_field *f = malloc(LOG_COLS_MAX * sizeof *f);
+    if (!f)
+        return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
+    int nf = 0;
+    int rc = csv_next(&rd, f, LOG_COLS_MAX, &nf, err);
+    if (!rc && nf == 0)
+        rc = lev_fail(err, LEV_E_PARSE, file, 0, "",
+                      "empty log: no header row (expected column names "
+                      "such as 'time_s,speed_kmh')");
+    if (rc) {
+        free(f);
+        return rc;
+    }
+    int hline = rd.line;
 
     reader r;
     memset(&r, 0, sizeof r);
     r.file = file;
     r.err = err;
-    span *f = malloc(LOG_COLS_MAX * sizeof *f);
     r.names = malloc(LOG_COLS_MAX * sizeof *r.names);
-    if (!f || !r.names) {
+    if (!r.names) {
         free(f);
-        free(r.names);
         return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
     }
-    int rc = LEV_OK;
-    int nf = split_fields(ln.b, ln.e, f, LOG_COLS_MAX);
-    if (nf < 0)
+    if (nf > LOG_COLS_MAX)
         rc = lev_fail(err, LEV_E_PARSE, file, hline, "",
                       "more than %d columns", LOG_COLS_MAX);
     for (int c = 0; !rc && c < nf; c++) {
@@ -861,11 +792,11 @@ int lev_log_parse(const char *text, const char *file,
             rc = lev_fail(err, LEV_E_PARSE, file, hline, "",
                           "header column %d has no name", c + 1);
         else
-            copy_span(r.names[c], LEV_LOG_NAME_MAX, f[c].b, f[c].e);
+            csv_text(&f[c], r.names[c], LEV_LOG_NAME_MAX);
     }
     if (!rc) {
         r.ncols = nf;
-        if (nf == 1 && memchr(ln.b, ';', (size_t)(ln.e - ln.b)))
+        if (nf == 1 && memchr(rd.rec_b, ';', (size_t)(rd.rec_e - rd.rec_b)))
             rc = lev_fail(err, LEV_E_PARSE, file, hline, "",
                           "expected ',' between column names; this looks "
                           "like a semicolon-separated file");
@@ -873,7 +804,7 @@ int lev_log_parse(const char *text, const char *file,
     if (!rc)
         rc = resolve_mapping(&r, mapping, hline);
     if (!rc)
-        rc = parse_rows(&r, &pos, &number, f, out, hline);
+        rc = parse_rows(&r, &rd, f, out, hline);
     if (!rc && out->n < 2)
         rc = lev_fail(err, LEV_E_INVALID, file, out->n ? out->line[0] : hline,
                       "", "a log needs at least 2 rows, found %zu", out->n);

@@ -3,6 +3,7 @@
  * read or write a lev_table2. */
 #include "internal.h"
 #include "map_csv.h"
+#include "csv.h"
 #include "vehicle_text.h"
 
 #include <ctype.h>
@@ -17,23 +18,19 @@
 /* 2-D map CSV                                                          */
 /* ------------------------------------------------------------------ */
 
-static int csv_field_number(const char *s, const char *e, const char *file,
-                            int line, int col, double *x, lev_error *err)
+static int field_number(const csv_field *f, const char *file, int line,
+                        int col, double *x, lev_error *err)
 {
-    while (s < e && (*s == ' ' || *s == '\t'))
-        s++;
-    while (e > s && (e[-1] == ' ' || e[-1] == '\t'))
-        e--;
     char field[32];
     snprintf(field, sizeof field, "column %d", col);
-    size_t len = (size_t)(e - s);
+    size_t len = (size_t)(f->e - f->b);
     if (len == 0)
         return lev_fail(err, LEV_E_PARSE, file, line, field, "empty field");
-    int r = vt_scan_number(s, len, x);
+    int r = len < 80 ? csv_number(f, x) : 1;
     if (r == 1)
         return lev_fail(err, LEV_E_PARSE, file, line, field,
                         "expected a number, got '%.*s'",
-                        len > 40 ? 40 : (int)len, s);
+                        len > 40 ? 40 : (int)len, f->b);
     if (r == 2)
         return lev_fail(err, LEV_E_INVALID, file, line, field,
                         "NaN is not allowed");
@@ -43,56 +40,35 @@ static int csv_field_number(const char *s, const char *e, const char *file,
     return LEV_OK;
 }
 
+/* The fields of one record: the label or x, then at most LEV_TABLE2_MAX
+ * values, and one more to tell a ragged row. */
+#define MAP_FIELDS (LEV_TABLE2_MAX + 2)
+
 int vt_map_parse(const char *text, const char *file, lev_table2 *t,
                  int *row_line, int *head_line, lev_error *err)
 {
     if (!file)
         file = "";
     lev_table2 *m = calloc(1, sizeof *m);
-    if (!m)
+    csv_field *f = malloc(MAP_FIELDS * sizeof *f);
+    if (!m || !f) {
+        free(m);
+        free(f);
         return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
-    const char *p = text;
-    if ((unsigned char)p[0] == 0xEF && (unsigned char)p[1] == 0xBB &&
-        (unsigned char)p[2] == 0xBF)
-        p += 3;
-    int line = 0, header = 0, st = LEV_OK;
-    while (*p && !st) {
-        line++;
-        const char *ls = p;
-        while (*p && *p != '\n')
-            p++;
-        const char *le = p;
-        if (*p == '\n')
-            p++;
-        if (le > ls && le[-1] == '\r')
-            le--;
-        const char *q = ls;
-        while (q < le && (*q == ' ' || *q == '\t'))
-            q++;
-        if (q == le || *q == '#')
-            continue;
-        int col = 1;
+    }
+    csv_reader rd;
+    csv_start(&rd, text, file);
+    int header = 0, st = LEV_OK, nf = 0, line = 0;
+    while (!st) {
+        st = csv_next(&rd, f, MAP_FIELDS, &nf, err);
+        if (st || nf == 0)
+            break;
+        line = rd.line;
         if (!header) {
-            /* the label: anything, optionally "quoted" */
-            if (*q == '"') {
-                q++;
-                while (q < le && !(*q == '"' && (q + 1 >= le || q[1] != '"')))
-                    q += *q == '"' ? 2 : 1;
-                if (q >= le) {
-                    st = lev_fail(err, LEV_E_PARSE, file, line, "column 1",
-                                  "unterminated quoted label");
-                    break;
-                }
-                q++;
-            }
-            while (q < le && *q != ',')
-                q++;
-            if (q >= le) {
+            /* the label (anything), then the y axis */
+            if (nf == 1) {
                 /* name the likely cause, as the cycle reader does */
-                const char *sep =
-                    memchr(ls, ';', (size_t)(le - ls)) ? "semicolon"
-                    : memchr(ls, '\t', (size_t)(le - ls)) ? "tab"
-                                                          : NULL;
+                const char *sep = csv_other_separator(&rd);
                 st = lev_fail(err, LEV_E_PARSE, file, line, "",
                               "header row needs a label then the y axis: "
                               "label,y1,y2,...%s%s%s",
@@ -103,11 +79,7 @@ int vt_map_parse(const char *text, const char *file, lev_table2 *t,
                                   : "");
                 break;
             }
-            while (q < le && !st) {
-                const char *fs = ++q;
-                while (q < le && *q != ',')
-                    q++;
-                col++;
+            for (int c = 1; c < nf && !st; c++) {
                 if (m->ny == LEV_TABLE2_MAX) {
                     st = lev_fail(err, LEV_E_RANGE, file, line, "",
                                   "too many columns: at most %d y values",
@@ -115,11 +87,11 @@ int vt_map_parse(const char *text, const char *file, lev_table2 *t,
                     break;
                 }
                 double y = 0.0;
-                st = csv_field_number(fs, q, file, line, col, &y, err);
+                st = field_number(&f[c], file, line, c + 1, &y, err);
                 if (!st && m->ny > 0 && !(y > m->y[m->ny - 1])) {
-                    char f[32];
-                    snprintf(f, sizeof f, "column %d", col);
-                    st = lev_fail(err, LEV_E_INVALID, file, line, f,
+                    char fl[32];
+                    snprintf(fl, sizeof fl, "column %d", c + 1);
+                    st = lev_fail(err, LEV_E_INVALID, file, line, fl,
                                   "y axis must be strictly increasing: %.17g "
                                   "is not above %.17g",
                                   y, m->y[m->ny - 1]);
@@ -137,30 +109,22 @@ int vt_map_parse(const char *text, const char *file, lev_table2 *t,
                           "too many rows: at most %d", LEV_TABLE2_MAX);
             break;
         }
-        int nf = 0;
         double rowv[LEV_TABLE2_MAX + 1];
-        const char *fs = q;
-        for (;;) {
-            const char *fe = fs;
-            while (fe < le && *fe != ',')
-                fe++;
-            if (nf == m->ny + 1) {
-                st = lev_fail(err, LEV_E_PARSE, file, line, "",
-                              "ragged row: more than the %d values of the "
-                              "header (x and %d z values)",
-                              m->ny + 1, m->ny);
-                break;
-            }
-            st = csv_field_number(fs, fe, file, line, nf + 1, &rowv[nf], err);
+        int got = 0;
+        for (; got < nf && got <= m->ny; got++) {
+            st = field_number(&f[got], file, line, got + 1, &rowv[got], err);
             if (st)
                 break;
-            nf++;
-            if (fe >= le)
-                break;
-            fs = fe + 1;
         }
         if (st)
             break;
+        if (nf > m->ny + 1) {
+            st = lev_fail(err, LEV_E_PARSE, file, line, "",
+                          "ragged row: more than the %d values of the "
+                          "header (x and %d z values)",
+                          m->ny + 1, m->ny);
+            break;
+        }
         if (nf != m->ny + 1) {
             st = lev_fail(err, LEV_E_PARSE, file, line, "",
                           "ragged row: %d values, the header has %d (x and "
@@ -191,6 +155,7 @@ int vt_map_parse(const char *text, const char *file, lev_table2 *t,
     if (!st)
         memcpy(t, m, sizeof *t);
     free(m);
+    free(f);
     return st;
 }
 

@@ -516,8 +516,6 @@ static int is_delim(char ch)
            ch == '\n' || ch == '#' || ch == ',' || ch == ']' || ch == '[';
 }
 
-/* 0: a finite number in *x; 1: not a number; 2: NaN; 3: infinite or beyond
- * the range of a double.  Expects the C numeric locale. */
 /* 1 when s[0..len) is a TOML decimal integer or float: an optional sign,
  * "0" or a digit string without a leading zero, then a fraction (a dot with
  * digits on both sides) and/or an exponent; or TOML's inf / nan.  No
@@ -556,23 +554,11 @@ static int toml_number(const char *s, size_t len)
 
 int vt_scan_number(const char *s, size_t len, double *x)
 {
-    char buf[80];
-    if (len == 0 || len >= sizeof buf)
+    /* the TOML grammar is checked by the caller (toml_number) where it
+     * applies; the value is read whatever the C locale */
+    if (len == 0 || len >= 80)
         return 1;
-    memcpy(buf, s, len);
-    buf[len] = '\0';
-    if (isspace((unsigned char)buf[0]))
-        return 1;
-    char *end;
-    double d = strtod(buf, &end);
-    if (end != buf + len)
-        return 1;
-    if (isnan(d))
-        return 2;
-    if (isinf(d))
-        return 3;
-    *x = d;
-    return 0;
+    return lev_scan_double(s, len, x);
 }
 
 /* Optimal string alignment distance (edits and transpositions), for "did
@@ -1094,7 +1080,14 @@ static int read_value(ctx *c, int key, int raw_strings)
         return LEV_OK;
     }
     int r = vt_scan_number(s, len, &v->num);
-    if (r != 1 && !toml_number(s, len))
+    /* what starts as a number must be one as TOML writes it (0x1p10, 9.,
+     * 0900 are not) */
+    int numeric = isdigit((unsigned char)s[0]) ||
+                  (len > 1 && (s[0] == '+' || s[0] == '-' || s[0] == '.') &&
+                   (isdigit((unsigned char)s[1]) || s[1] == '.'));
+    for (size_t i = 0; numeric && i < len; i++)
+        numeric = isxdigit((unsigned char)s[i]) || strchr("+-.xXpP", s[i]);
+    if ((r != 1 || numeric) && !toml_number(s, len))
         return fail_at(c, LEV_E_PARSE, c->lineno, field,
                        "'%s' is not a number as TOML writes one (e.g. 12, "
                        "-0.5, 1e-3; no leading zero, digits on both sides of "
@@ -1219,7 +1212,8 @@ static int parse_digits(const char **pp, double *x)
         return 0;
     memcpy(buf, s, n);
     buf[n] = '\0';
-    *x = strtod(buf, NULL);
+    if (lev_scan_double(buf, n, x))
+        return 0;
     *pp = p;
     return 1;
 }

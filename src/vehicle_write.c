@@ -37,11 +37,14 @@ void vt_put(wbuf *w, const char *fmt, ...)
 /* The fewest significant digits (15 to 17) that read back to x. */
 void vt_fmt_double(double x, char *out, size_t size)
 {
+    char buf[32];
     for (int prec = 15; prec <= 17; prec++) {
-        snprintf(out, size, "%.*g", prec, x);
-        if (strtod(out, NULL) == x || prec == 17)
-            return;
+        size_t n = lev_format_double(x, prec, buf);
+        double back = 0.0;
+        if ((lev_scan_double(buf, n, &back) == 0 && back == x) || prec == 17)
+            break;
     }
+    snprintf(out, size, "%s", buf);
 }
 
 void vt_num(wbuf *w, double x)
