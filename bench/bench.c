@@ -10,8 +10,10 @@
  * Usage: levsim-bench [seconds-per-figure] */
 #define _POSIX_C_SOURCE 199309L
 #include "levsim/levsim.h"
+#include "levsim/log.h"
 #include "levsim/procedure.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -114,6 +116,43 @@ int main(int argc, char **argv)
         printf("range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
                name, r.cycles, r.steps, 1e3 * best, 1e9 * best / (double)r.steps);
         lev_cycle_free(&c);
+    }
+    /* the CSV readers: a 200 000-row 1 Hz trace in memory, as a cycle and
+     * as a log (the text is built once; parsing and the cycle's checks and
+     * resampling are timed) */
+    {
+        const size_t rows = 200000;
+        char *text = malloc(rows * 24 + 64);
+        if (!text)
+            return 1;
+        size_t len = (size_t)sprintf(text, "time_s,speed_kmh\n");
+        for (size_t i = 0; i < rows; i++)
+            len += (size_t)sprintf(text + len, "%zu,%.3f\n", i,
+                                   40.0 + 30.0 * sin((double)i / 50.0));
+        double best_c = 1e30, best_l = 1e30;
+        lev_log_mapping map;
+        lev_log_mapping_init(&map);
+        for (int rep = 0; rep < 5; rep++) {
+            lev_cycle c = {0};
+            double a = now_s();
+            if (lev_cycle_parse_csv(text, "bench.csv", 1.0, &c, &err))
+                return 1;
+            double b = now_s() - a;
+            best_c = b < best_c ? b : best_c;
+            sink += c.speed_mps[c.n - 1];
+            lev_cycle_free(&c);
+            lev_log lg;
+            a = now_s();
+            if (lev_log_parse(text, "bench.csv", &map, &lg, &err))
+                return 1;
+            b = now_s() - a;
+            best_l = b < best_l ? b : best_l;
+            sink += lg.q[LEV_LOG_SPEED][lg.n - 1];
+            lev_log_free(&lg);
+        }
+        printf("CSV reader, %zu rows: cycle %.0f ns/row, log %.0f ns/row\n", rows,
+               1e9 * best_c / (double)rows, 1e9 * best_l / (double)rows);
+        free(text);
     }
     if (sink == 12345.678)
         puts("");
