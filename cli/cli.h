@@ -55,6 +55,18 @@ typedef struct cli_option {
     void *dst;
 } cli_option;
 
+/* --option=value: main() splits it into --option and value for every
+ * command and marks the value, so that a flag given a value (--quiet=yes,
+ * --quiet=no) takes it instead of reading it as the next argument. */
+void cli_mark_eq_value(const char *value);
+/* 1 when p is such a value. */
+int cli_is_eq_value(const char *p);
+/* When argv[*i + 1] is the value of "--flag=value": reads it as yes/no
+ * (yes, true, on, 1; no, false, off, 0) into *on, advances *i and returns
+ * 1; returns -1 after printing an error for another word; 0 when the flag
+ * has no value (*on untouched). */
+int cli_flag_value(const char *cmd, int argc, char **argv, int *i, int *on);
+
 /* Parses argv[1..argc) against opts.  Returns 0 when done, 1 when --help
  * printed the help text, -1 after printing a usage error. */
 int cli_parse_options(const char *cmd, int argc, char **argv,

@@ -52,6 +52,11 @@ int cmd_vehicle(int argc, char **argv)
             return EXIT_OK_;
         } else if (!strcmp(argv[i], "--keys")) {
             keys = 1;
+            if (cli_flag_value("vehicle", argc, argv, &i, &keys) < 0) {
+                free(sets);
+                free(gets);
+                return EXIT_USAGE;
+            }
         } else if (!strcmp(argv[i], "--get") && i + 1 < argc) {
             gets[ngets++] = argv[++i];
         } else if (!strcmp(argv[i], "--vehicle") && i + 1 < argc) {

@@ -545,8 +545,11 @@ int cmd_report(int argc, char **argv)
             i++;
             continue;
         }
-        if (!strcmp(a, "--quiet") || !strcmp(a, "--no-range"))
+        if (!strcmp(a, "--quiet") || !strcmp(a, "--no-range")) {
+            int on = 1;
+            cli_flag_value("report", argc, argv, &i, &on); /* checked before */
             continue;
+        }
         if (!strcmp(a, "--charger-eff")) { /* no figure depends on it */
             i++;
             continue;

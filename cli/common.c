@@ -122,6 +122,45 @@ int cli_parse_double(const char *cmd, const char *opt, const char *s,
     return 0;
 }
 
+/* The values main() split off "--option=value" (pointers into argv). */
+static const char *g_eq_values[64];
+static int g_neq;
+
+void cli_mark_eq_value(const char *value)
+{
+    if (g_neq < (int)(sizeof g_eq_values / sizeof g_eq_values[0]))
+        g_eq_values[g_neq++] = value;
+}
+
+int cli_is_eq_value(const char *p)
+{
+    for (int k = 0; k < g_neq; k++)
+        if (g_eq_values[k] == p)
+            return 1;
+    return 0;
+}
+
+int cli_flag_value(const char *cmd, int argc, char **argv, int *i, int *on)
+{
+    if (*i + 1 >= argc)
+        return 0;
+    const char *v = argv[*i + 1];
+    if (!cli_is_eq_value(v))
+        return 0;
+    static const char *const yes[] = {"yes", "true", "on", "1"};
+    static const char *const no[] = {"no", "false", "off", "0"};
+    for (int k = 0; k < 4; k++) {
+        if (!strcmp(v, yes[k]) || !strcmp(v, no[k])) {
+            *on = !strcmp(v, yes[k]);
+            (*i)++;
+            return 1;
+        }
+    }
+    fprintf(stderr, "levsim %s: %s=%s: a switch is yes or no (or give %s "
+            "alone)\n", cmd, argv[*i], v, argv[*i]);
+    return -1;
+}
+
 int cli_parse_options(const char *cmd, int argc, char **argv,
                       const cli_option *opts, const char *help)
 {
@@ -140,7 +179,10 @@ int cli_parse_options(const char *cmd, int argc, char **argv,
             return -1;
         }
         if (o->kind == CLI_FLAG) {
-            *(int *)o->dst = 1;
+            int on = 1;
+            if (cli_flag_value(cmd, argc, argv, &i, &on) < 0)
+                return -1;
+            *(int *)o->dst = on;
             continue;
         }
         if (i + 1 >= argc) {

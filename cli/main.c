@@ -78,6 +78,7 @@ int main(int argc, char **argv)
                 *eq = '\0';
                 av[ac++] = argv[i];
                 av[ac++] = eq + 1;
+                cli_mark_eq_value(eq + 1);
             } else {
                 av[ac++] = argv[i];
             }

@@ -130,8 +130,9 @@ int vc_cli_parse(const char *cmd, int argc, char **argv,
             const cli_option *o = all;
             while (o->name && strcmp(o->name, a))
                 o++;
-            if (o->name && o->kind != CLI_FLAG && i + 1 < argc)
-                args[nargs++] = argv[++i];
+            if (o->name && i + 1 < argc &&
+                (o->kind != CLI_FLAG || cli_is_eq_value(argv[i + 1])))
+                args[nargs++] = argv[++i]; /* a value, or a switch's =yes/no */
             continue;
         }
         if (c->logs.n >= CLI_LIST_MAX) {

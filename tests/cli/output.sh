@@ -123,6 +123,16 @@ fi
 # a FIFO refused rather than waited on
 expect 0 "" -- "$LEVSIM" run --quiet --cycle=EUDC --set=aux.power_W=150 --json="$D/eq.json"
 check "--option=value is --option value" grep -q '"cycle": "EUDC"' "$D/eq.json"
+# a switch takes =yes / =no, and nothing else (and never eats a log)
+"$LEVSIM" run --quiet=yes --cycle EUDC > "$D/q_yes.txt" 2>&1
+check "--quiet=yes is --quiet" test ! -s "$D/q_yes.txt"
+"$LEVSIM" run --quiet=no --cycle EUDC > "$D/q_no.txt" 2>&1
+check "--quiet=no prints the summary" grep -q "battery terminals" "$D/q_no.txt"
+expect 1 "a switch is yes or no" -- "$LEVSIM" run --quiet=maybe
+awk 'BEGIN { print "time_s,speed_kmh,soc_pct"; for (i = 0; i <= 20; i++) printf "%d,%d,%.2f\n", i, (i < 10 ? i : 20 - i) * 3, 90 - i * 0.01 }' > "$D/eqlog.csv"
+expect 0 "" -- "$LEVSIM" validate --quiet=no --no-grade=yes "$D/eqlog.csv"
+check "--flag=value before a log: the log is read, not taken as the value" \
+  sh -c "'$LEVSIM' validate --quiet=no '$D/eqlog.csv' | grep -q 'overall (1 of 1 trips)'"
 printf 'time_s,speed_kmh\n0,0\n1,10\n2,20\n3,10\n4,0\n' | "$LEVSIM" run --quiet --cycle - --json "$D/stdin.json" >/dev/null 2>&1
 check "--cycle - reads the cycle from standard input" grep -q '"cycle": "standard input"' "$D/stdin.json"
 if mkfifo "$D/fifo" 2>/dev/null; then
