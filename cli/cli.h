@@ -82,7 +82,8 @@ int cli_parse_options(const char *cmd, int argc, char **argv,
  * the file it names.  A target that is an input of the command
  * (cli_note_input) or another of its outputs is refused before anything
  * is written.  Temporaries are removed on every error and on SIGINT,
- * SIGTERM, SIGHUP and SIGXFSZ.  Errors are printed with the path and the
+ * SIGTERM, SIGHUP and SIGXFSZ; one that a SIGKILL left (.NAME.PID.XXXXXX
+ * of a process that is gone) is removed by the next run writing NAME.  Errors are printed with the path and the
  * reason; the caller exits EXIT_OUTPUT. */
 typedef struct cli_out {
     FILE *f;

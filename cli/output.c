@@ -3,6 +3,7 @@
  * and the one output module every file levsim writes goes through. */
 #include "cli.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -12,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/types.h>
 #include <unistd.h>
 
 /* ---- the output module (cli.h) ---------------------------------------- */
@@ -315,6 +317,55 @@ int cli_plan_outputs(const char *const *outs, int nouts,
     return 0;
 }
 
+/* Removes the temporaries that an earlier levsim left beside target when
+ * it was killed (SIGKILL, a power cut): names .NAME.PID.XXXXXX, with NAME
+ * the target's, PID a process that no longer exists and XXXXXX mkstemp's
+ * six letters or digits, regular files of this user.  Nothing else is
+ * touched: another target's temporaries, a live process's (even one with
+ * a reused PID), a user's own .NAME.tmp. */
+static void remove_stale_tmps(const char *target)
+{
+    const char *slash = strrchr(target, '/');
+    char dir[PATH_MAX];
+    if (slash)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - target) + 1, target);
+    else
+        snprintf(dir, sizeof dir, "./");
+    const char *base = slash ? slash + 1 : target;
+    size_t blen = strlen(base);
+    DIR *d = opendir(dir);
+    if (!d)
+        return;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        const char *n = e->d_name;
+        if (n[0] != '.' || strncmp(n + 1, base, blen) != 0 || n[1 + blen] != '.')
+            continue;
+        const char *p = n + blen + 2, *q = p;
+        while (*q >= '0' && *q <= '9')
+            q++;
+        if (q == p || q - p > 10 || *q != '.' || strlen(q + 1) != 6)
+            continue;
+        int alnum = 1;
+        for (const char *c = q + 1; *c; c++)
+            alnum &= (*c >= '0' && *c <= '9') || (*c >= 'a' && *c <= 'z') ||
+                     (*c >= 'A' && *c <= 'Z');
+        long pid = strtol(p, NULL, 10);
+        if (!alnum || pid <= 0 || pid == (long)getpid())
+            continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue; /* alive, or not ours to ask about: keep */
+        char full[PATH_MAX];
+        struct stat st;
+        if ((size_t)snprintf(full, sizeof full, "%s%s", dir, n) >= sizeof full)
+            continue;
+        if (lstat(full, &st) == 0 && S_ISREG(st.st_mode) &&
+            st.st_uid == geteuid())
+            unlink(full);
+    }
+    closedir(d);
+}
+
 int cli_out_open(cli_out *o, const char *path)
 {
     memset(o, 0, sizeof *o);
@@ -372,12 +423,18 @@ int cli_out_open(cli_out *o, const char *path)
         g_coutputs = cap;
     }
     snprintf(g_outputs[g_noutputs++], sizeof g_outputs[0], "%s", key);
-    /* a unique temporary beside the target, hidden: .NAME.XXXXXX */
+    /* a unique temporary beside the target, hidden: .NAME.PID.XXXXXX (the
+     * PID lets a later run tell a killed run's temporary from a live one's) */
     const char *slash = strrchr(o->target, '/');
     int dirlen = slash ? (int)(slash - o->target) + 1 : 0;
-    if ((size_t)snprintf(o->tmp, sizeof o->tmp, "%.*s.%s.XXXXXX", dirlen, o->target,
-                         o->target + dirlen) >= sizeof o->tmp)
+    char pid[24];
+    snprintf(pid, sizeof pid, ".%ld", (long)getpid());
+    if (strlen(o->target + dirlen) + strlen(pid) + 8 > NAME_MAX)
+        pid[0] = '\0'; /* a name near the limit: .NAME.XXXXXX, as it fits */
+    if ((size_t)snprintf(o->tmp, sizeof o->tmp, "%.*s.%s%s.XXXXXX", dirlen,
+                         o->target, o->target + dirlen, pid) >= sizeof o->tmp)
         return out_fail(o, "path too long");
+    remove_stale_tmps(o->target);
     install_handlers();
     int fd = mkstemp(o->tmp);
     if (fd < 0)

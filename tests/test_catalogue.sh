@@ -79,7 +79,7 @@ module, cli/output.c; tests/cli/output.sh checks each rule):
 
 | target | what levsim does |
 |---|---|
-| a new file, or a regular file | written to a unique hidden temporary beside it (`.NAME.XXXXXX`, the replaced file's mode or 0666 less the umask), flushed, fsync'ed and renamed over it: never a truncated file under the final name |
+| a new file, or a regular file | written to a unique hidden temporary beside it (`.NAME.PID.XXXXXX`, the replaced file's mode or 0666 less the umask), flushed, fsync'ed and renamed over it: never a truncated file under the final name |
 | a symlink | written through, to the file it names; a dangling one is refused (exit 4) |
 | a device, a FIFO, a terminal (`/dev/null`, `/dev/stdout`) | written in place, never replaced; `/dev/full` gives exit 4 with "No space left on device" |
 | `-` | standard output |
@@ -87,6 +87,7 @@ module, cli/output.c; tests/cli/output.sh checks each rule):
 | another output of the same command | refused (exit 4); the first is complete |
 | a folder | refused (exit 4) |
 | a write that fails (full disk, `ulimit -f`, EIO), SIGINT, SIGTERM, SIGHUP | the temporary is removed, the previous file kept, exit 4 (or the signal's) |
+| SIGKILL (or a power cut) during a write | the previous file is kept and the temporary stays; the next levsim that writes the same target removes it (`.NAME.PID.XXXXXX` of a process that no longer exists, a regular file of the same user) and no other file |
 | standard output that cannot be written (`>&-`, `> /dev/full`) | exit 4 with "standard output: write error" |
 
 | case | input | command | exit | what levsim says |

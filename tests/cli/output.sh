@@ -92,6 +92,32 @@ else
   check "long-steps.csv is whole (it finished first)" sh -c "tail -c 1 '$D/long-steps.csv' | od -c | grep -q '\\n'"
 fi
 
+# SIGKILL cannot be caught: the temporary stays, and the next run that
+# writes the same target removes it (its own pattern, .NAME.PID.XXXXXX, of a
+# process that is gone) and nothing else
+rm -f "$D/k.csv"
+"$LEVSIM" run --quiet --cycle "$long" --out "$D/k.csv" >/dev/null 2>&1 &
+pid=$!
+i=0
+while [ $i -lt 2000 ] && ! ls -a "$D" | grep -q '^\.k\.csv\.'; do sleep 0.01; i=$((i + 1)); done
+kill -KILL $pid 2>/dev/null; wait $pid 2>/dev/null
+sleep 0 & dead=$!; wait $dead           # a PID that no longer runs
+echo stale > "$D/.k.csv.$dead.Ab3dEf"      # as a killed run leaves it
+echo live > "$D/.k.csv.$$.Ab3dEf"          # a live process's (this shell)
+echo other > "$D/.other.csv.$dead.Ab3dEf"  # another target's
+echo mine > "$D/.k.csv.$dead.toolong7"     # not mkstemp's six characters
+echo mine > "$D/.k.csv.tmp"
+expect 0 "" -- "$LEVSIM" run --quiet --cycle EUDC --out "$D/k.csv"
+stale_left() { ls -a "$D" | grep -E '^\.k\.csv\.[0-9]+\.[A-Za-z0-9]{6}$' | grep -v "^\\.k\\.csv\\.$$\\."; }
+check "the killed run's temporary and the stale one are removed by the next run" \
+  test -z "$(stale_left)"
+check "a live process's temporary is kept" test -f "$D/.k.csv.$$.Ab3dEf"
+check "another target's temporary is kept" test -f "$D/.other.csv.$dead.Ab3dEf"
+check "a name outside the pattern is kept" test -f "$D/.k.csv.$dead.toolong7"
+check "the user's .k.csv.tmp is kept" test -f "$D/.k.csv.tmp"
+check "k.csv is the new run's (EUDC, 401 rows)" test "$(wc -l < "$D/k.csv")" = 402
+rm -f "$D/.k.csv.$$.Ab3dEf" "$D/.other.csv.$dead.Ab3dEf" "$D/.k.csv.$dead.toolong7" "$D/.k.csv.tmp"
+
 # a signal the caller ignores stays ignored (nohup, trap '' HUP)
 ( trap '' HUP; "$LEVSIM" run --quiet --cycle "$long" --out "$D/hup.csv" >/dev/null 2>&1 & p=$!
   i=0; while [ $i -lt 200 ] && ! ls -a "$D" | grep -q '^\.hup\.csv\.'; do sleep 0.05; i=$((i + 1)); done
