@@ -28,6 +28,17 @@ def best(fn, n, batches=7):
     return min(out)
 
 
+def interleaved(fns, n, batches):
+    best_t = [float("inf")] * len(fns)
+    for _ in range(batches):
+        for k, fn in enumerate(fns):
+            t = time.perf_counter()
+            for _ in range(n):
+                fn()
+            best_t[k] = min(best_t[k], (time.perf_counter() - t) / n)
+    return best_t
+
+
 def overhead():
     v = levsim.Vehicle("twizy")
     c = levsim.Cycle("WMTC_PART1")
@@ -51,23 +62,47 @@ def overhead():
         lib.lev_run(ffi.cast("lev_model *", model), c._c, o, ffi.NULL,
                     ffi.cast("lev_summary *", sumbuf), err)
 
+    # what levsim.run asks of the library: the run, then the summary's
+    # values (the numbers of levsim run --json) into a caller's array
+    nsum = levsim._NSUM
+    vals = ffi.new("double[]", nsum)
+
+    def c_values(buf):
+        lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
+                    ffi.cast("lev_step *", buf) if buf is not None else ffi.NULL,
+                    ffi.cast("lev_summary *", sumbuf), err)
+        lib.lev_summary_values(ffi.cast("lev_summary *", sumbuf), v._v, c._c, o,
+                               vals, nsum)
+
+    def c_ready_values():
+        c_values(steps)
+
+    def c_fresh_values():
+        c_values(ffi.new("char[]", ABI.step * len(c)))
+
+    def c_nosteps_values():
+        c_values(None)
+
     n = 300
-    t_c = best(c_only, n)
-    t_cf = best(c_fresh, n)
-    t_cn = best(c_nosteps, n)
-    t_obj = best(lambda: levsim.run(v, c), n)
-    t_obj_nosteps = best(lambda: levsim.run(v, c, steps=False), n)
-    t_names = best(lambda: levsim.run("twizy", "WMTC_PART1"), n)
-    print("WMTC part 1, 600 steps (twizy): best of 7 batches of %d runs" % n)
+    # the batches of every variant interleaved, so that a machine whose
+    # speed drifts moves them all alike
+    t_c, t_cf, t_cn, t_crv, t_cfv, t_cnv, t_obj, t_obj_nosteps, t_names = interleaved(
+        [c_only, c_fresh, c_nosteps, c_ready_values, c_fresh_values, c_nosteps_values,
+         lambda: levsim.run(v, c), lambda: levsim.run(v, c, steps=False),
+         lambda: levsim.run("twizy", "WMTC_PART1")], n, batches=15)
+    print("WMTC part 1, 600 steps (twizy): best of 15 interleaved batches of %d runs" % n)
     print("  lev_run through cffi (model, cycle, buffers ready)  %8.1f us" % (1e6 * t_c))
     print("  lev_run through cffi, a new step buffer per run    %8.1f us" % (1e6 * t_cf))
     print("  lev_run through cffi, no steps                     %8.1f us" % (1e6 * t_cn))
-    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %% on a new buffer per run)"
-          % (1e6 * t_obj, 100 * (t_obj / t_cf - 1)))
-    print("  levsim.run(Vehicle, Cycle, steps=False)            %8.1f us  (+%.1f %% on no steps)"
-          % (1e6 * t_obj_nosteps, 100 * (t_obj_nosteps / t_cn - 1)))
-    print("  levsim.run('twizy', 'WMTC_PART1')                  %8.1f us  (+%.1f %% on a new buffer per run)"
-          % (1e6 * t_names, 100 * (t_names / t_cf - 1)))
+    print("  the same + lev_summary_values, buffers ready       %8.1f us" % (1e6 * t_crv))
+    print("  the same + lev_summary_values, a new step buffer   %8.1f us" % (1e6 * t_cfv))
+    print("  the same + lev_summary_values, no steps            %8.1f us" % (1e6 * t_cnv))
+    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %% on the C calls it makes,"
+          " with the step buffer ready)" % (1e6 * t_obj, 100 * (t_obj / t_crv - 1)))
+    print("  levsim.run(Vehicle, Cycle, steps=False)            %8.1f us  (+%.1f %% on the C calls it makes)"
+          % (1e6 * t_obj_nosteps, 100 * (t_obj_nosteps / t_cnv - 1)))
+    print("  levsim.run('twizy', 'WMTC_PART1')                  %8.1f us  (+%.1f %% on the C calls it makes)"
+          % (1e6 * t_names, 100 * (t_names / t_crv - 1)))
 
 
 def fleet(dt=1.0):

@@ -206,6 +206,7 @@ class Vehicle:
     def __init__(self, spec="quadricycle", set=None):
         self._shared = False
         self._model_buf = None
+        self._name = None
         overrides = {}
         err = _err()
         if isinstance(spec, str) and spec in _PRESETS and not set:
@@ -239,7 +240,9 @@ class Vehicle:
 
     @property
     def name(self):
-        return ffi.string(lib.lev_vehicle_name(self._v)).decode("utf-8", "replace")
+        if self._name is None:  # kept until a change (_own)
+            self._name = ffi.string(lib.lev_vehicle_name(self._v)).decode("utf-8", "replace")
+        return self._name
 
     def copy(self):
         return Vehicle(self)
@@ -259,6 +262,7 @@ class Vehicle:
             ffi.memmove(buf, self._buf, ABI.vehicle)
             self._buf, self._v, self._shared = buf, ffi.cast("lev_vehicle *", buf), False
         self._model_buf = None
+        self._name = None
 
     def set(self, key, value):
         """Sets `key` as --set KEY=VALUE does: a number directly, a string or
@@ -407,7 +411,10 @@ class Cycle:
 
     @property
     def name(self):
-        return _text(self._c.name)
+        n = self.__dict__.get("_name_cache")
+        if n is None:  # a cycle does not change
+            n = self.__dict__["_name_cache"] = _text(self._c.name)
+        return n
 
     @property
     def dt_s(self):
@@ -447,12 +454,33 @@ class Result:
     """A run: .summary (dict, the keys and units of `levsim run --json`,
     None where it writes null), .steps (numpy structured array of every
     step, SI units, names as in lev_step; None when steps=False),
-    .status ("ok" or "depleted")."""
+    .status ("ok" or "depleted").  The summary is built when first read
+    (a run's cost is the C library's, not the dict's)."""
 
-    def __init__(self, summary, steps, status):
-        self.summary = summary
+    def __init__(self, summary, steps, status, _head=None, _vals=None):
+        self._summary = summary
+        self._head = _head
+        self._vals = _vals
         self.steps = steps
         self.status = status
+
+    @property
+    def summary(self):
+        if self._summary is None:
+            vals = self._vals
+            s = {"levsim_version": _VERSION, "vehicle": self._head[0],
+                 "cycle": self._head[1], "status": self.status}
+            s.update(zip(SUMMARY_KEYS, vals.tolist()))
+            fin = np.isfinite(vals)
+            if not fin.all():
+                for i in np.flatnonzero(~fin).tolist():
+                    s[SUMMARY_KEYS[i]] = None
+            self._summary, self._vals = s, None
+        return self._summary
+
+    @summary.setter
+    def summary(self, value):
+        self._summary = value
 
     def steps_df(self):
         """The steps as a pandas DataFrame (needs pandas)."""
@@ -489,7 +517,29 @@ _DEFAULT_OPTIONS = ffi.new("lev_run_options *")
 lib.lev_run_options_default(_DEFAULT_OPTIONS)
 
 
+_OPTIONS = {}
+_PRESET_VEHICLES = {}
+
+
 def _options(soc0, stop_on_depletion, battery_temp0_C):
+    """The run options, built once per (soc0, stop, temperature): lev_run
+    only reads them."""
+    key = (soc0, bool(stop_on_depletion), battery_temp0_C)
+    try:
+        return _OPTIONS[key]
+    except (KeyError, TypeError):
+        pass
+    o = _new_options(soc0, stop_on_depletion, battery_temp0_C)
+    try:
+        if len(_OPTIONS) > 64:
+            _OPTIONS.clear()
+        _OPTIONS[key] = o
+    except TypeError:
+        pass
+    return o
+
+
+def _new_options(soc0, stop_on_depletion, battery_temp0_C):
     o = ffi.new("lev_run_options *", _DEFAULT_OPTIONS[0])
     o.soc0 = float(soc0)
     o.stop_on_depletion = 1 if stop_on_depletion else 0
@@ -500,6 +550,7 @@ def _options(soc0, stop_on_depletion, battery_temp0_C):
 
 _SCRATCH = threading.local()
 _NSUM = len(SUMMARY_KEYS)
+_STEPS_INDEX = SUMMARY_KEYS.index("steps")
 _VALUES_NP = None
 
 
@@ -521,13 +572,21 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
     `set` ({key: value}), at step dt (for a cycle given by name).  A run
     that depletes the battery returns with status "depleted" (the steps up
     to there); any other failure raises levsim.Error."""
-    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    if isinstance(vehicle, Vehicle) and not set:
+        v = vehicle
+    elif isinstance(vehicle, str) and not set and vehicle in _PRESETS:
+        v = _PRESET_VEHICLES.get(vehicle)  # run never changes it
+        if v is None:
+            v = _PRESET_VEHICLES[vehicle] = Vehicle(vehicle)
+    else:
+        v = Vehicle(vehicle, set=set)
     if battery_temp0_C is not None and v.get("thermal.enabled") != 1:
         v = Vehicle(v).set("thermal.enabled", 1)  # as levsim run --battery-temp0-C
     c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
     model = v._model()
     o = _options(soc0, stop_on_depletion, battery_temp0_C)
-    arr = np.zeros(len(c), dtype=STEP_DTYPE) if steps else None
+    # every step lev_run returns is written whole; the rest is cut below
+    arr = np.empty(len(c), dtype=STEP_DTYPE) if steps else None
     sump, _keep, vals, valp, err = _scratch()
     st = lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
                      ffi.cast("lev_step *", ffi.from_buffer(arr)) if steps else ffi.NULL,
@@ -536,16 +595,10 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
         _raise(st, err)
     _check(lib.lev_summary_values(sump, v._v, c._c, o, valp, _NSUM))
     status = "depleted" if st == 6 else "ok"
-    summary = {"levsim_version": _VERSION, "vehicle": v.name, "cycle": c.name,
-               "status": status}
-    summary.update(zip(SUMMARY_KEYS, vals.tolist()))
-    fin = np.isfinite(vals)
-    if not fin.all():
-        for i in np.flatnonzero(~fin).tolist():
-            summary[SUMMARY_KEYS[i]] = None
+    vals = vals.copy()  # the scratch buffer is the next run's
     if steps:
-        arr = arr[: int(summary["steps"])]
-    return Result(summary, arr, status)
+        arr = arr[: int(vals[_STEPS_INDEX])]
+    return Result(None, arr, status, (v.name, c.name), vals)
 
 
 # ---- real time ------------------------------------------------------------------
