@@ -75,6 +75,22 @@ def test_steps_array_and_frame():
     assert levsim.run("twizy", "ECE15", steps=False).steps is None
 
 
+def test_summary_is_the_runs_own():
+    """The summary is built when read, from the run's own numbers: a later
+    run (which reuses the scratch buffers) does not change it, nor does a
+    change to the vehicle after the run."""
+    v = levsim.Vehicle("twizy")
+    a = levsim.run(v, "ECE15", steps=False)
+    b = levsim.run(v, "EUDC", steps=False)
+    v.set_text('vehicle.name="changed"')
+    assert a.summary["cycle"] == "ECE15" and b.summary["cycle"] == "EUDC"
+    assert a.summary["vehicle"] == "twizy" and v.name == "changed"
+    assert a.summary["distance_km"] < b.summary["distance_km"]
+    assert a.summary["steps"] == levsim.Cycle("ECE15").__len__()
+    # and the preset that run() keeps for names is not the caller's
+    assert levsim.run("twizy", "ECE15", steps=False).summary["vehicle"] == "twizy"
+
+
 def test_array_cycle_equals_csv(tmp_path):
     t = np.cumsum(np.r_[0.0, 0.5 + np.abs(np.sin(np.arange(120)))])  # irregular
     v = 30.0 * np.abs(np.sin(t / 20.0))
