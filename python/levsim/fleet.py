@@ -85,6 +85,36 @@ def _number(job, key, default, row):
         raise ValueError("row %d: %s: %r is not a number" % (row, key, x))
 
 
+_VEHICLES = {}  # (vehicle, overrides) -> Vehicle, in this process
+
+
+def _vehicle(spec, overrides):
+    """The job's vehicle, built once per (vehicle, overrides) in a process:
+    a fleet runs each variant on many trips, and a run never changes its
+    vehicle.  A vehicle file is read again each time (it may change)."""
+    key = None
+    if spec in levsim._PRESETS:
+        try:
+            key = (spec, tuple(sorted((k, repr(val)) for k, val in overrides.items())))
+        except TypeError:
+            key = None
+    v = _VEHICLES.get(key) if key is not None else None
+    if v is not None:
+        return v
+    v = levsim.Vehicle(spec)
+    for k, val in overrides.items():
+        # text as --set KEY=TEXT takes it; a number directly
+        if isinstance(val, str):
+            v.set_text("%s=%s" % (k, val))
+        else:
+            v.set(k, val)
+    if key is not None:
+        if len(_VEHICLES) >= 256:
+            _VEHICLES.clear()
+        _VEHICLES[key] = v
+    return v
+
+
 def run_job(job, row=1):
     """One job (a dict) -> one result row (a dict with COLUMNS)."""
     key = job.get("job")
@@ -107,13 +137,8 @@ def run_job(job, row=1):
         dt = _number(job, "dt", 1.0, row)
         soc0 = _number(job, "soc0", 1.0, row)
         vehicle = job.get("vehicle")
-        v = levsim.Vehicle("quadricycle" if _blank(vehicle) else str(vehicle))
-        for k, val in _overrides(job, row).items():
-            # text as --set KEY=TEXT takes it; a number directly
-            if isinstance(val, str):
-                v.set_text("%s=%s" % (k, val))
-            else:
-                v.set(k, val)
+        v = _vehicle("quadricycle" if _blank(vehicle) else str(vehicle),
+                     _overrides(job, row))
         if has_log:
             mapping = job.get("mapping")
             c = levsim.Cycle.from_log(str(job["log"]),
