@@ -44,7 +44,7 @@ int lev_outside_band(const lev_cycle *c, size_t i, double v, double dv,
 #define LEV_ABI_STAMP (0x4C455600u | LEV_ABI_VERSION)
 
 /* Every number of v within the range of its vehicle-file key (the key
- * table of vehicle_file.c); used by lev_vehicle_check. */
+ * table of vehicle_keys.c); used by lev_vehicle_check. */
 int lev_vehicle_check_keys(const lev_vehicle *v, const char *file,
                            lev_error *err);
 

@@ -1,13 +1,17 @@
 /* Vehicle files (a strict TOML subset) and "section.key=value" overrides:
- * the key table (the schema: section, type, unit conversion, range), the
- * lexer and parser, the checks after the last key, and the keys by name.
- * The writer is vehicle_write.c, the 2-D map CSV map_csv.c.
+ * the parse state, errors and notes, the values into the vehicle, the
+ * conflicts, derived values, tables and checks after the last key, and
+ * the public entry points.  The TOML reading is vehicle_toml.c, the key
+ * table (the schema: section, type, unit conversion, range) and the keys
+ * by name vehicle_keys.c, what the three share vehicle_parse.h.  The
+ * writer is vehicle_write.c, the 2-D map CSV map_csv.c.
  *
  * Units are converted here, at the edge: the file speaks km/h, rpm, percent
  * and millimetres where a user would, lev_vehicle holds SI.  Every error
  * names the file, the line and the key (docs/vehicle-file.md). */
 #include "internal.h"
 #include "map_csv.h"
+#include "vehicle_parse.h"
 #include "vehicle_text.h"
 
 #include <ctype.h>
@@ -19,13 +23,6 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#define PI 3.14159265358979323846
-/* the same expressions as vehicle.c, so that a file giving the thesis values
- * reproduces the default bit for bit */
-#define RPM_TO_RADPS (PI / 30.0)
-#define KMH_PER_MPS 3.6
-#define DEG_TO_RAD (PI / 180.0)
-
 /* Battery unit of the thesis (table 2.1, 6-EVF-120): used for the values a
  * file leaves out when it derives the mass or the battery tables. */
 #define BASE_UNITS 6
@@ -35,413 +32,32 @@
 /* rolling radius over free radius (section 3.2) */
 #define BASE_TYRE_FACTOR 0.97
 
-#define MAX_STR 256
-#define MAX_CELLS (LEV_TABLE2_MAX * LEV_TABLE2_MAX)
-
-/* ------------------------------------------------------------------ */
-/* Keys                                                                 */
-/* ------------------------------------------------------------------ */
-
-enum section {
-    S_VEHICLE, S_ENVIRONMENT, S_DRIVELINE, S_GEARBOX, S_MOTOR, S_INVERTER,
-    S_AUX, S_BATTERY, S_THERMAL, S_MODEL, S_BRAKE, S_COUNT
-};
-
-static const char *const SECTION_NAMES[S_COUNT] = {
-    "vehicle", "environment", "driveline", "gearbox", "motor",
-    "inverter", "aux",        "battery",   "thermal", "model", "brake"};
-
-enum key_id {
-    /* [vehicle] */
-    K_NAME, K_MASS, K_MASS_BODY, K_MASS_PT, K_MASS_DRIVER, K_CAT,
-    K_WHEEL_INERTIA, K_AXLE_SHARE, K_ROLL, K_RD, K_TYRE, K_TYRE_FACTOR,
-    K_AREA, K_WIDTH, K_HEIGHT, K_CLEARANCE, K_TYRE_WIDTH, K_CX, K_VMAX_KMH,
-    K_VMAX_MPS, K_LENGTH, K_ROAD_LOAD, K_ROAD_A, K_ROAD_B, K_ROAD_C,
-    K_ROAD_B_KMH, K_ROAD_C_KMH2,
-    /* [environment] */
-    K_RHO, K_G, K_GRADE_PCT, K_GRADE_DEG, K_GRADE_RAD, K_RHO_AMBIENT,
-    K_PRESSURE,
-    /* [driveline] */
-    K_FD_RATIO, K_FD_EFF,
-    /* [gearbox] */
-    K_GB_TYPE, K_GB_RATIO, K_GB_RMIN, K_GB_RMAX, K_GB_COUNT, K_MAP_SPEED,
-    K_MAP_POWER, K_MAP_RATIO, K_MAP_FILE, K_GB_EFF_RATIO, K_GB_EFF,
-    /* [motor] */
-    K_M_PEAK_P, K_M_RATED_P, K_M_PEAK_T, K_M_MAX_RPM, K_M_MAX_RADPS,
-    K_M_INERTIA, K_M_CURVE_W, K_M_CURVE_T, K_M_EFF_T, K_M_EFF_W, K_M_EFF,
-    K_M_EFF_FILE, K_M_DERATE, K_M_DERATE_AFTER, K_M_DERATE_REC,
-    K_M_LOSS_MODEL, K_M_LOSS_CU, K_M_LOSS_T, K_M_LOSS_FE, K_M_LOSS_W, K_M_LOSS_0,
-    /* [inverter], [aux] */
-    K_INV_EFF, K_AUX_P, K_AUX_DC, K_AUX_ADDS, K_AUX_DRIVING,
-    /* [battery] */
-    K_CAP, K_UNITS, K_UNIT_OCV, K_UNIT_R, K_UNIT_MASS, K_SOC_OCV, K_OCV,
-    K_SOC_R, K_R, K_SOC_MIN, K_SOC_MAX, K_CHG_SOC, K_CHG_P,
-    /* [thermal] */
-    K_TH_ENABLED, K_TH_AMBIENT, K_TH_TEMP, K_TH_OCV_SHIFT, K_TH_R_FACTOR,
-    K_TH_CAP_FACTOR, K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_OCV, K_TH_R,
-    K_TH_PEUKERT_K, K_TH_PEUKERT_H, K_TH_PEUKERT_A, K_TH_MASS, K_TH_CP,
-    K_TH_UA, K_TH_UA_CABIN, K_TH_COMFORT, K_TH_DEADBAND, K_TH_HEAT,
-    K_TH_HEAT_MAX, K_TH_COOL, K_TH_COOL_MAX, K_TH_CHG_TEMP, K_TH_CHG_FACTOR,
-    /* [model] */
-    K_SPEED_POINT,
-    /* [brake] */
-    K_BR_STRATEGY, K_BR_SHARE, K_BR_DECEL, K_BR_FADE0_KMH, K_BR_FADE1_KMH,
-    K_BR_FADE0_MPS, K_BR_FADE1_MPS,
-    K_COUNT
-};
-
-enum value_type { T_NUM, T_INT, T_STR, T_ARR1, T_ARR2 };
-
-enum action {
-    A_FIELD,   /* double at off, after conv                       */
-    A_INT,     /* int at off                                      */
-    A_LOCAL,   /* an input only: kept in ctx->num, used at finish */
-    A_NAME, A_GEARBOX, A_DERATE, A_TYRE, A_SPEED_POINT, A_BRAKE, A_LOSS_MODEL,
-    A_ABC,     /* a coast-down coefficient: A_FIELD, and switches to A+Bv+Cv^2 */
-    A_ROAD_LOAD,
-    A_T1X, A_T1Y,           /* axis / values of 1-D table `tab`   */
-    A_T2X, A_T2Y, A_T2Z,    /* axes / values of 2-D table `tab`   */
-    A_T2FILE,               /* 2-D table `tab` from a CSV file    */
-    A_TEMP_AXIS             /* thermal.temp_C: the axis of every 1-D
-                               temperature table given with it    */
-};
-
-enum conversion { C_NONE, C_KMH, C_RPM, C_PCT, C_DEG, C_PER_KMH, C_PER_KMH2 };
-
-/* The temperature tables of [thermal] come after the others: the three
- * 1-D tables share one axis key (temp_C), the two maps one pair of axis
- * keys (map_soc, map_temp_C) and have no map file. */
-enum table1 {
-    T1_GEAR_EFF, T1_MOTOR_PEAK, T1_OCV, T1_R, T1_CHARGE, T1_CHARGE_FACTOR,
-    T1_OCV_SHIFT, T1_R_FACTOR, T1_CAP_FACTOR, T1_COUNT
-};
-enum table2 {
-    T2_CVT, T2_MOTOR_EFF,
-    T2_WITH_FILE,            /* the maps before it may come from a file */
-    T2_OCV_T = T2_WITH_FILE, T2_R_T, T2_COUNT
-};
-
-/* keys of each table: axis, values (1-D); x, y, z, file (2-D; -1: none) */
-static const int T1_KEYS[T1_COUNT][2] = {
-    {K_GB_EFF_RATIO, K_GB_EFF},
-    {K_M_CURVE_W, K_M_CURVE_T},
-    {K_SOC_OCV, K_OCV},
-    {K_SOC_R, K_R},
-    {K_CHG_SOC, K_CHG_P},
-    {K_TH_CHG_TEMP, K_TH_CHG_FACTOR},
-    {K_TH_TEMP, K_TH_OCV_SHIFT},
-    {K_TH_TEMP, K_TH_R_FACTOR},
-    {K_TH_TEMP, K_TH_CAP_FACTOR}};
-static const int T2_KEYS[T2_COUNT][4] = {
-    {K_MAP_SPEED, K_MAP_POWER, K_MAP_RATIO, K_MAP_FILE},
-    {K_M_EFF_T, K_M_EFF_W, K_M_EFF, K_M_EFF_FILE},
-    {K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_OCV, -1},
-    {K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_R, -1}};
-
-/* range flags: the value must lie in lo..hi, ends open or closed */
-#define R_LO 1u
-#define R_LO_OPEN 2u
-#define R_HI 4u
-#define R_HI_OPEN 8u
-#define R_AXIS 16u /* strictly increasing */
-
-typedef struct key_spec {
-    unsigned char sect, type, act, conv, tab;
-    const char *key;
-    size_t off;
-    double lo, hi;
-    unsigned flags;
-} key_spec;
-
-#define OFF(f) offsetof(lev_vehicle, f)
-#define ANY 0.0, 0.0, 0u
-#define GT0 0.0, 0.0, R_LO | R_LO_OPEN
-#define GE0 0.0, 0.0, R_LO
-#define FRAC 0.0, 1.0, R_LO | R_LO_OPEN | R_HI
-#define UNIT 0.0, 1.0, R_LO | R_HI
-#define TEMP LEV_TEMP_MIN_C, LEV_TEMP_MAX_C, R_LO | R_HI
-
-static const key_spec KEYS[K_COUNT] = {
-    [K_NAME] = {S_VEHICLE, T_STR, A_NAME, C_NONE, 0, "name", 0, ANY},
-    [K_MASS] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "mass_kg", OFF(mass_kg),
-                1.0, 1e6, R_LO | R_HI},
-    [K_MASS_BODY] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "mass_bodywork_kg", 0, GT0},
-    [K_MASS_PT] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "mass_powertrain_kg", 0, GE0},
-    [K_MASS_DRIVER] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "mass_driver_kg", 0, GE0},
-    [K_CAT] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "apparent_mass_coef",
-               OFF(apparent_mass_coef), 1.0, 3.0, R_LO | R_HI | R_HI_OPEN},
-    [K_WHEEL_INERTIA] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "wheel_inertia_kgm2",
-                         OFF(wheel_inertia_kgm2), GE0},
-    [K_AXLE_SHARE] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "driving_axle_share",
-                      OFF(driving_axle_share), FRAC},
-    [K_ROLL] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "rolling_coef",
-                OFF(rolling_coef), 0.0, 0.1, R_LO | R_HI},
-    [K_RD] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "rolling_radius_m",
-              OFF(rolling_radius_m), 0.05, 2.0, R_LO | R_HI},
-    [K_TYRE] = {S_VEHICLE, T_STR, A_TYRE, C_NONE, 0, "tyre", 0, ANY},
-    [K_TYRE_FACTOR] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "tyre_radius_factor", 0, FRAC},
-    [K_AREA] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "frontal_area_m2",
-                OFF(frontal_area_m2), GE0},
-    [K_WIDTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "width_mm", 0, GT0},
-    [K_HEIGHT] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "height_mm", 0, GT0},
-    [K_CLEARANCE] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "ground_clearance_mm", 0, GE0},
-    [K_TYRE_WIDTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "tyre_width_mm", 0, GT0},
-    [K_CX] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "drag_coef", OFF(drag_coef),
-              0.0, 3.0, R_LO | R_HI},
-    [K_ROAD_LOAD] = {S_VEHICLE, T_STR, A_ROAD_LOAD, C_NONE, 0, "road_load", 0, ANY},
-    [K_ROAD_A] = {S_VEHICLE, T_NUM, A_ABC, C_NONE, 0, "road_A_N", OFF(road_A_N), GE0},
-    [K_ROAD_B] = {S_VEHICLE, T_NUM, A_ABC, C_NONE, 0, "road_B_Nspm", OFF(road_B_Nspm), GE0},
-    [K_ROAD_C] = {S_VEHICLE, T_NUM, A_ABC, C_NONE, 0, "road_C_Ns2pm2", OFF(road_C_Ns2pm2), GE0},
-    [K_ROAD_B_KMH] = {S_VEHICLE, T_NUM, A_ABC, C_PER_KMH, 0, "road_B_N_per_kmh",
-                      OFF(road_B_Nspm), GE0},
-    [K_ROAD_C_KMH2] = {S_VEHICLE, T_NUM, A_ABC, C_PER_KMH2, 0, "road_C_N_per_kmh2",
-                       OFF(road_C_Ns2pm2), GE0},
-    [K_VMAX_KMH] = {S_VEHICLE, T_NUM, A_FIELD, C_KMH, 0, "max_speed_kmh",
-                    OFF(max_speed_mps), GE0},
-    [K_VMAX_MPS] = {S_VEHICLE, T_NUM, A_FIELD, C_NONE, 0, "max_speed_mps",
-                    OFF(max_speed_mps), GE0},
-    [K_LENGTH] = {S_VEHICLE, T_NUM, A_LOCAL, C_NONE, 0, "length_mm", 0, GT0},
-
-    [K_RHO] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "air_density_kgpm3",
-               OFF(air_density_kgpm3), 0.01, 10.0, R_LO | R_HI},
-    [K_G] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "gravity_mps2",
-             OFF(gravity_mps2), 1.0, 30.0, R_LO | R_HI},
-    [K_GRADE_PCT] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_PCT, 0, "grade_pct",
-                     OFF(grade_rad), -100.0, 100.0, R_LO | R_HI},
-    [K_GRADE_DEG] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_DEG, 0, "grade_deg",
-                     OFF(grade_rad), -45.0, 45.0, R_LO | R_HI},
-    [K_GRADE_RAD] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "grade_rad",
-                     OFF(grade_rad), -0.8, 0.8,
-                     R_LO | R_LO_OPEN | R_HI | R_HI_OPEN},
-
-    [K_FD_RATIO] = {S_DRIVELINE, T_NUM, A_FIELD, C_NONE, 0, "final_drive_ratio",
-                    OFF(final_drive_ratio), GT0},
-    [K_FD_EFF] = {S_DRIVELINE, T_NUM, A_FIELD, C_NONE, 0, "final_drive_eff",
-                  OFF(final_drive_eff), FRAC},
-
-    [K_GB_TYPE] = {S_GEARBOX, T_STR, A_GEARBOX, C_NONE, 0, "type", 0, ANY},
-    [K_GB_RATIO] = {S_GEARBOX, T_NUM, A_LOCAL, C_NONE, 0, "ratio", 0, GT0},
-    [K_GB_RMIN] = {S_GEARBOX, T_NUM, A_FIELD, C_NONE, 0, "ratio_min", OFF(ratio_min), GT0},
-    [K_GB_RMAX] = {S_GEARBOX, T_NUM, A_FIELD, C_NONE, 0, "ratio_max", OFF(ratio_max), GT0},
-    [K_GB_COUNT] = {S_GEARBOX, T_INT, A_INT, C_NONE, 0, "ratio_count",
-                    OFF(ratio_count), 1.0, LEV_GEARS_MAX, R_LO | R_HI},
-    [K_MAP_SPEED] = {S_GEARBOX, T_ARR1, A_T2X, C_NONE, T2_CVT, "map_speed_radps", 0,
-                     0.0, 0.0, R_LO | R_AXIS},
-    [K_MAP_POWER] = {S_GEARBOX, T_ARR1, A_T2Y, C_NONE, T2_CVT, "map_power_W", 0,
-                     0.0, 0.0, R_AXIS},
-    [K_MAP_RATIO] = {S_GEARBOX, T_ARR2, A_T2Z, C_NONE, T2_CVT, "map_ratio", 0,
-                     0.05, 100.0, R_LO | R_HI},
-    [K_MAP_FILE] = {S_GEARBOX, T_STR, A_T2FILE, C_NONE, T2_CVT, "map_file", 0, ANY},
-    [K_GB_EFF_RATIO] = {S_GEARBOX, T_ARR1, A_T1X, C_NONE, T1_GEAR_EFF, "eff_ratio", 0,
-                        0.0, 0.0, R_LO | R_LO_OPEN | R_AXIS},
-    [K_GB_EFF] = {S_GEARBOX, T_ARR1, A_T1Y, C_NONE, T1_GEAR_EFF, "eff", 0, FRAC},
-
-    [K_M_PEAK_P] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "peak_power_W",
-                    OFF(motor_peak_power_W), 1.0, 1e7, R_LO | R_HI},
-    [K_M_RATED_P] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "rated_power_W",
-                     OFF(motor_rated_power_W), 1.0, 1e7, R_LO | R_HI},
-    [K_M_PEAK_T] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "peak_torque_Nm",
-                    OFF(motor_peak_torque_Nm), 1e-3, 1e5, R_LO | R_HI},
-    [K_M_MAX_RPM] = {S_MOTOR, T_NUM, A_FIELD, C_RPM, 0, "max_speed_rpm",
-                     OFF(motor_max_speed_radps), GT0},
-    [K_M_MAX_RADPS] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "max_speed_radps",
-                       OFF(motor_max_speed_radps), GT0},
-    [K_M_INERTIA] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "inertia_kgm2",
-                     OFF(motor_inertia_kgm2), GE0},
-    [K_M_CURVE_W] = {S_MOTOR, T_ARR1, A_T1X, C_NONE, T1_MOTOR_PEAK, "torque_speed_radps",
-                     0, 0.0, 0.0, R_LO | R_AXIS},
-    [K_M_CURVE_T] = {S_MOTOR, T_ARR1, A_T1Y, C_NONE, T1_MOTOR_PEAK, "torque_peak_Nm",
-                     0, GE0},
-    [K_M_EFF_T] = {S_MOTOR, T_ARR1, A_T2X, C_NONE, T2_MOTOR_EFF, "eff_torque_Nm", 0,
-                   0.0, 0.0, R_AXIS},
-    [K_M_EFF_W] = {S_MOTOR, T_ARR1, A_T2Y, C_NONE, T2_MOTOR_EFF, "eff_speed_radps", 0,
-                   0.0, 0.0, R_LO | R_AXIS},
-    [K_M_EFF] = {S_MOTOR, T_ARR2, A_T2Z, C_NONE, T2_MOTOR_EFF, "eff", 0, FRAC},
-    [K_M_EFF_FILE] = {S_MOTOR, T_STR, A_T2FILE, C_NONE, T2_MOTOR_EFF, "eff_file", 0, ANY},
-    [K_M_DERATE] = {S_MOTOR, T_STR, A_DERATE, C_NONE, 0, "derate", 0, ANY},
-    [K_M_DERATE_AFTER] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "derate_after_s",
-                          OFF(derate_after_s), GT0},
-    [K_M_DERATE_REC] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "derate_recovery",
-                        OFF(derate_recovery), GE0},
-
-    [K_INV_EFF] = {S_INVERTER, T_NUM, A_FIELD, C_NONE, 0, "eff", OFF(inverter_eff), FRAC},
-    [K_AUX_P] = {S_AUX, T_NUM, A_FIELD, C_NONE, 0, "power_W", OFF(aux_power_W), GE0},
-    [K_SPEED_POINT] = {S_MODEL, T_STR, A_SPEED_POINT, C_NONE, 0, "speed_point", 0, ANY},
-    [K_AUX_DC] = {S_AUX, T_INT, A_INT, C_NONE, 0, "dc_side", OFF(aux_dc_side),
-                  0.0, 1.0, R_LO | R_HI},
-    [K_AUX_DRIVING] = {S_AUX, T_NUM, A_FIELD, C_NONE, 0, "driving_W",
-                       OFF(aux_driving_W), 0.0, 1e6, R_LO | R_HI | R_HI_OPEN},
-    [K_AUX_ADDS] = {S_AUX, T_INT, A_INT, C_NONE, 0, "logged_adds", OFF(aux_logged_adds),
-                    0.0, 1.0, R_LO | R_HI},
-    [K_RHO_AMBIENT] = {S_ENVIRONMENT, T_INT, A_INT, C_NONE, 0,
-                       "air_density_from_ambient", OFF(air_density_from_ambient),
-                       0.0, 1.0, R_LO | R_HI},
-    [K_PRESSURE] = {S_ENVIRONMENT, T_NUM, A_FIELD, C_NONE, 0, "air_pressure_Pa",
-                    OFF(air_pressure_Pa), 3e4, 1.2e5, R_LO | R_HI},
-    [K_M_LOSS_MODEL] = {S_MOTOR, T_STR, A_LOSS_MODEL, C_NONE, 0, "loss_model", 0, ANY},
-    [K_M_LOSS_CU] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "loss_copper",
-                     OFF(motor_loss_copper), 0.0, 0.2, R_LO | R_HI},
-    [K_M_LOSS_T] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "loss_torque",
-                    OFF(motor_loss_torque), 0.0, 0.2, R_LO | R_HI},
-    [K_M_LOSS_FE] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "loss_iron",
-                     OFF(motor_loss_iron), 0.0, 0.2, R_LO | R_HI},
-    [K_M_LOSS_W] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "loss_windage",
-                    OFF(motor_loss_windage), 0.0, 0.2, R_LO | R_HI},
-    [K_M_LOSS_0] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "loss_const",
-                    OFF(motor_loss_const), 0.0, 0.2, R_LO | R_HI},
-    [K_CHG_SOC] = {S_BATTERY, T_ARR1, A_T1X, C_NONE, T1_CHARGE, "charge_soc", 0,
-                   0.0, 1.0, R_LO | R_HI | R_AXIS},
-    [K_CHG_P] = {S_BATTERY, T_ARR1, A_T1Y, C_NONE, T1_CHARGE, "charge_power_W", 0,
-                 0.0, 1e7, R_LO | R_HI},
-    [K_TH_CHG_TEMP] = {S_THERMAL, T_ARR1, A_T1X, C_NONE, T1_CHARGE_FACTOR,
-                       "charge_temp_C", 0, LEV_TEMP_MIN_C, LEV_TEMP_MAX_C,
-                       R_LO | R_HI | R_AXIS},
-    [K_TH_CHG_FACTOR] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_CHARGE_FACTOR,
-                         "charge_factor", 0, 0.0, 2.0, R_LO | R_HI},
-    [K_BR_STRATEGY] = {S_BRAKE, T_STR, A_BRAKE, C_NONE, 0, "strategy", 0, ANY},
-    [K_BR_SHARE] = {S_BRAKE, T_NUM, A_FIELD, C_NONE, 0, "regen_share",
-                    OFF(regen_share), FRAC},
-    [K_BR_DECEL] = {S_BRAKE, T_NUM, A_FIELD, C_NONE, 0, "regen_max_decel_mps2",
-                    OFF(regen_max_decel_mps2), 0.0, 15.0, R_LO | R_HI},
-    [K_BR_FADE0_KMH] = {S_BRAKE, T_NUM, A_FIELD, C_KMH, 0, "regen_fade_start_kmh",
-                        OFF(regen_fade_start_mps), 0.0, 50.0, R_LO | R_HI},
-    [K_BR_FADE1_KMH] = {S_BRAKE, T_NUM, A_FIELD, C_KMH, 0, "regen_fade_end_kmh",
-                        OFF(regen_fade_end_mps), 0.0, 60.0, R_LO | R_HI},
-    [K_BR_FADE0_MPS] = {S_BRAKE, T_NUM, A_FIELD, C_NONE, 0, "regen_fade_start_mps",
-                        OFF(regen_fade_start_mps), 0.0, 50.0 / 3.6, R_LO | R_HI},
-    [K_BR_FADE1_MPS] = {S_BRAKE, T_NUM, A_FIELD, C_NONE, 0, "regen_fade_end_mps",
-                        OFF(regen_fade_end_mps), 0.0, 60.0 / 3.6, R_LO | R_HI},
-
-    [K_CAP] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "capacity_Ah", OFF(capacity_Ah),
-               1e-3, 1e6, R_LO | R_HI},
-    [K_UNITS] = {S_BATTERY, T_INT, A_LOCAL, C_NONE, 0, "units", 0, 1.0, 1000.0,
-                 R_LO | R_HI},
-    [K_UNIT_OCV] = {S_BATTERY, T_NUM, A_LOCAL, C_NONE, 0, "unit_ocv_V", 0, GT0},
-    [K_UNIT_R] = {S_BATTERY, T_NUM, A_LOCAL, C_NONE, 0, "unit_resistance_ohm", 0, GT0},
-    [K_UNIT_MASS] = {S_BATTERY, T_NUM, A_LOCAL, C_NONE, 0, "unit_mass_kg", 0, GE0},
-    [K_SOC_OCV] = {S_BATTERY, T_ARR1, A_T1X, C_NONE, T1_OCV, "soc_ocv", 0,
-                   0.0, 1.0, R_LO | R_HI | R_AXIS},
-    [K_OCV] = {S_BATTERY, T_ARR1, A_T1Y, C_NONE, T1_OCV, "ocv_V", 0, GT0},
-    [K_SOC_R] = {S_BATTERY, T_ARR1, A_T1X, C_NONE, T1_R, "soc_r", 0,
-                 0.0, 1.0, R_LO | R_HI | R_AXIS},
-    [K_R] = {S_BATTERY, T_ARR1, A_T1Y, C_NONE, T1_R, "r_ohm", 0, GT0},
-    [K_SOC_MIN] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "soc_min", OFF(soc_min),
-                   0.0, 1.0, R_LO | R_HI | R_HI_OPEN},
-    [K_SOC_MAX] = {S_BATTERY, T_NUM, A_FIELD, C_NONE, 0, "soc_max", OFF(soc_max), FRAC},
-
-    /* [thermal]: the ranges are those of lev_vehicle_check, so that a bad
-     * value is refused on its line */
-    [K_TH_ENABLED] = {S_THERMAL, T_INT, A_INT, C_NONE, 0, "enabled", OFF(thermal),
-                      0.0, 1.0, R_LO | R_HI},
-    [K_TH_AMBIENT] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "ambient_C",
-                      OFF(ambient_C), TEMP},
-    [K_TH_TEMP] = {S_THERMAL, T_ARR1, A_TEMP_AXIS, C_NONE, 0, "temp_C", 0,
-                   LEV_TEMP_MIN_C, LEV_TEMP_MAX_C, R_LO | R_HI | R_AXIS},
-    [K_TH_OCV_SHIFT] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_OCV_SHIFT,
-                        "ocv_shift_V", 0, -1e3, 1e3, R_LO | R_HI},
-    [K_TH_R_FACTOR] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_R_FACTOR, "r_factor",
-                       0, 1e-3, 1e3, R_LO | R_HI},
-    [K_TH_CAP_FACTOR] = {S_THERMAL, T_ARR1, A_T1Y, C_NONE, T1_CAP_FACTOR,
-                         "capacity_factor", 0, 1e-3, 2.0, R_LO | R_HI},
-    [K_TH_MAP_SOC] = {S_THERMAL, T_ARR1, A_T2X, C_NONE, T2_OCV_T, "map_soc", 0,
-                      0.0, 1.0, R_LO | R_HI | R_AXIS},
-    [K_TH_MAP_TEMP] = {S_THERMAL, T_ARR1, A_T2Y, C_NONE, T2_OCV_T, "map_temp_C",
-                       0, LEV_TEMP_MIN_C, LEV_TEMP_MAX_C, R_LO | R_HI | R_AXIS},
-    [K_TH_OCV] = {S_THERMAL, T_ARR2, A_T2Z, C_NONE, T2_OCV_T, "ocv_V", 0,
-                  1e-3, 1e5, R_LO | R_HI},
-    [K_TH_R] = {S_THERMAL, T_ARR2, A_T2Z, C_NONE, T2_R_T, "r_ohm", 0,
-                1e-9, 1e3, R_LO | R_HI},
-    [K_TH_PEUKERT_K] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "peukert_exponent",
-                        OFF(peukert_exponent), 1.0, 2.0, R_LO | R_HI},
-    [K_TH_PEUKERT_H] = {S_THERMAL, T_NUM, A_LOCAL, C_NONE, 0,
-                        "peukert_rated_hours", 0, GT0},
-    [K_TH_PEUKERT_A] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "peukert_ref_A",
-                        OFF(peukert_ref_A), 1e-3, 1e6, R_LO | R_HI},
-    [K_TH_MASS] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "battery_mass_kg",
-                   OFF(battery_mass_kg), 0.1, 1e5, R_LO | R_HI},
-    [K_TH_CP] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "battery_cp_J_per_kgK",
-                 OFF(battery_cp_JpkgK), 100.0, 1e4, R_LO | R_HI},
-    [K_TH_UA] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "battery_ua_W_per_K",
-                 OFF(battery_ua_WpK), GE0},
-    [K_TH_UA_CABIN] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0,
-                       "battery_ua_cabin_W_per_K", OFF(battery_ua_cabin_WpK), GE0},
-    [K_TH_COMFORT] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "comfort_C",
-                      OFF(comfort_C), TEMP},
-    [K_TH_DEADBAND] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "deadband_K",
-                       OFF(climate_deadband_K), 0.0, 40.0, R_LO | R_HI},
-    [K_TH_HEAT] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "heating_W_per_K",
-                   OFF(heating_WpK), GE0},
-    [K_TH_HEAT_MAX] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "heating_max_W",
-                       OFF(heating_max_W), GE0},
-    [K_TH_COOL] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "cooling_W_per_K",
-                   OFF(cooling_WpK), GE0},
-    [K_TH_COOL_MAX] = {S_THERMAL, T_NUM, A_FIELD, C_NONE, 0, "cooling_max_W",
-                       OFF(cooling_max_W), GE0},
-};
-
 /* ------------------------------------------------------------------ */
 /* Parse state                                                          */
 /* ------------------------------------------------------------------ */
 
-enum value_kind { V_NUM, V_STR, V_BOOL, V_WORD, V_ARR1, V_ARR2 };
-
-/* The value of the statement being read.  Arrays keep the line of every
- * element so that a range error points at the element. */
-typedef struct value {
-    int kind;
-    double num;
-    char str[MAX_STR];
-    int n;             /* elements of a 1-D array      */
-    int rows, cols;    /* shape of a 2-D array         */
-    double d[MAX_CELLS];
-    int dline[MAX_CELLS];
-    int rline[LEV_TABLE2_MAX];
-    double rowbuf[LEV_TABLE2_MAX];
-    int rowline[LEV_TABLE2_MAX];
-} value;
-
-typedef struct ctx {
-    const char *file;     /* for messages                         */
-    const char *dir;      /* map files are relative to it         */
-    int set_mode;         /* lev_vehicle_set: lines reported as 0 */
-    int base_line;        /* line of `base = "NAME"`, 0: none      */
-    int base_thesis;      /* the base named is a thesis preset    */
-    lev_error *err;
-    const lev_vehicle *base;
-    lev_vehicle_derived *der;
-    lev_vehicle work;     /* the result being built               */
-    lev_vehicle defbase;  /* base when the caller gives none      */
-
-    int given[K_COUNT];
-    int line[K_COUNT];
-    double num[K_COUNT];
-    int section_line[S_COUNT];
-
-    double tyre_w, tyre_aspect, tyre_rim; /* parsed tyre code        */
-    char tyre[MAX_STR];
-
-    /* table parts as given, combined with the current tables at finish */
-    lev_table1 t1[T1_COUNT];
-    int t1_nx[T1_COUNT], t1_ny[T1_COUNT];
-    lev_table2 t2[T2_COUNT];
-    int t2_nx[T2_COUNT], t2_ny[T2_COUNT], t2_rows[T2_COUNT],
-        t2_cols[T2_COUNT], t2_file[T2_COUNT];
-    lev_table2 tmp2;
-
-    /* lexer */
-    const char *p;
-    int lineno;
-    value val;
-} ctx;
+static ctx *ctx_new(const lev_vehicle *base, const char *file,
+                    lev_vehicle_derived *der, lev_error *err)
+{
+    ctx *c = calloc(1, sizeof *c);
+    if (!c)
+        return NULL;
+    c->file = file ? file : "";
+    c->err = err;
+    if (base) {
+        c->base = base;
+    } else {
+        lev_vehicle_default(&c->defbase);
+        c->base = &c->defbase;
+    }
+    memcpy(&c->work, c->base, sizeof c->work);
+    c->der = der;
+    return c;
+}
 
 /* ------------------------------------------------------------------ */
 /* Errors and notes                                                     */
 /* ------------------------------------------------------------------ */
-
-static void key_field(int key, char *buf, size_t size)
-{
-    snprintf(buf, size, "%s.%s", SECTION_NAMES[KEYS[key].sect], KEYS[key].key);
-}
 
 static int vfail(ctx *c, int status, int line, const char *field,
                  const char *fmt, va_list ap)
@@ -452,10 +68,8 @@ static int vfail(ctx *c, int status, int line, const char *field,
                     "%s", text);
 }
 
-static int fail_at(ctx *c, int status, int line, const char *field,
-                   const char *fmt, ...) LEV_PRINTF(5, 6);
-static int fail_at(ctx *c, int status, int line, const char *field,
-                   const char *fmt, ...)
+int vt_fail_at(ctx *c, int status, int line, const char *field,
+               const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -469,7 +83,7 @@ static int failk(ctx *c, int status, int line, int key, const char *fmt, ...)
 static int failk(ctx *c, int status, int line, int key, const char *fmt, ...)
 {
     char field[96];
-    key_field(key, field, sizeof field);
+    vt_key_field(key, field, sizeof field);
     va_list ap;
     va_start(ap, fmt);
     int st = vfail(c, status, line, field, fmt, ap);
@@ -500,641 +114,25 @@ static void note(ctx *c, const char *fmt, ...)
 }
 
 /* ------------------------------------------------------------------ */
-/* Small text helpers                                                   */
-/* ------------------------------------------------------------------ */
-
-static int is_bare(char ch)
-{
-    unsigned char u = (unsigned char)ch;
-    return isalnum(u) || ch == '_' || ch == '-';
-}
-
-/* end of a number or word token */
-static int is_delim(char ch)
-{
-    return ch == '\0' || ch == ' ' || ch == '\t' || ch == '\r' ||
-           ch == '\n' || ch == '#' || ch == ',' || ch == ']' || ch == '[';
-}
-
-/* 1 when s[0..len) is a TOML decimal integer or float: an optional sign,
- * "0" or a digit string without a leading zero, then a fraction (a dot with
- * digits on both sides) and/or an exponent; or TOML's inf / nan.  No
- * underscores (a levsim restriction), no hex, octal or binary. */
-static int toml_number(const char *s, size_t len)
-{
-    size_t i = 0;
-    if (i < len && (s[i] == '+' || s[i] == '-'))
-        i++;
-    if (len - i == 3 && (memcmp(s + i, "inf", 3) == 0 || memcmp(s + i, "nan", 3) == 0))
-        return 1;
-    size_t d0 = i;
-    while (i < len && isdigit((unsigned char)s[i]))
-        i++;
-    if (i == d0 || (s[d0] == '0' && i - d0 > 1))
-        return 0; /* no digit, or a leading zero */
-    if (i < len && s[i] == '.') {
-        size_t f0 = ++i;
-        while (i < len && isdigit((unsigned char)s[i]))
-            i++;
-        if (i == f0)
-            return 0; /* "9." */
-    }
-    if (i < len && (s[i] == 'e' || s[i] == 'E')) {
-        i++;
-        if (i < len && (s[i] == '+' || s[i] == '-'))
-            i++;
-        size_t e0 = i;
-        while (i < len && isdigit((unsigned char)s[i]))
-            i++;
-        if (i == e0)
-            return 0;
-    }
-    return i == len;
-}
-
-int vt_scan_number(const char *s, size_t len, double *x)
-{
-    /* the TOML grammar is checked by the caller (toml_number) where it
-     * applies; the value is read whatever the C locale */
-    if (len == 0 || len >= 80)
-        return 1;
-    return lev_scan_double(s, len, x);
-}
-
-/* Optimal string alignment distance (edits and transpositions), for "did
- * you mean"; large when a string is too long to matter. */
-static int edit_distance(const char *a, const char *b)
-{
-    size_t la = strlen(a), lb = strlen(b);
-    if (la > 40 || lb > 40)
-        return 99;
-    unsigned char d[41][41];
-    for (size_t i = 0; i <= la; i++)
-        d[i][0] = (unsigned char)i;
-    for (size_t j = 0; j <= lb; j++)
-        d[0][j] = (unsigned char)j;
-    for (size_t i = 1; i <= la; i++) {
-        for (size_t j = 1; j <= lb; j++) {
-            int cost = a[i - 1] != b[j - 1];
-            int best = d[i - 1][j] + 1;
-            if (d[i][j - 1] + 1 < best)
-                best = d[i][j - 1] + 1;
-            if (d[i - 1][j - 1] + cost < best)
-                best = d[i - 1][j - 1] + cost;
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
-                d[i - 2][j - 2] + 1 < best)
-                best = d[i - 2][j - 2] + 1;
-            d[i][j] = (unsigned char)best;
-        }
-    }
-    return d[la][lb];
-}
-
-static int find_section(const char *name)
-{
-    for (int s = 0; s < S_COUNT; s++)
-        if (strcmp(SECTION_NAMES[s], name) == 0)
-            return s;
-    return -1;
-}
-
-static int find_key(int sect, const char *name)
-{
-    for (int k = 0; k < K_COUNT; k++)
-        if (KEYS[k].sect == sect && strcmp(KEYS[k].key, name) == 0)
-            return k;
-    return -1;
-}
-
-/* The known key of `sect` nearest to `name`, or -1: a small edit distance,
- * or the key with its unit suffix left out ("mass" -> "mass_kg"). */
-static int nearest_key(int sect, const char *name)
-{
-    size_t len = strlen(name);
-    int best = -1, best_d = 99;
-    for (int k = 0; k < K_COUNT; k++) {
-        if (KEYS[k].sect != sect)
-            continue;
-        const char *known = KEYS[k].key;
-        int d = edit_distance(name, known);
-        if (len > 0 && strncmp(known, name, len) == 0 && known[len] == '_' &&
-            strchr(known + len + 1, '_') == NULL)
-            d = 1; /* only the unit suffix is missing */
-        if (d < best_d) {
-            best_d = d;
-            best = k;
-        }
-    }
-    int limit = len >= 6 ? 2 : 1;
-    return best_d <= limit && (size_t)best_d < len ? best : -1;
-}
-
-static int unknown_key(ctx *c, int line, int sect, const char *name)
-{
-    char field[200];
-    snprintf(field, sizeof field, "%s.%s", SECTION_NAMES[sect], name);
-    for (int s = 0; s < S_COUNT; s++) {
-        if (s != sect && find_key(s, name) >= 0)
-            return fail_at(c, LEV_E_UNKNOWN, line, field,
-                           "unknown key '%s' in [%s]; it belongs in [%s]",
-                           name, SECTION_NAMES[sect], SECTION_NAMES[s]);
-    }
-    size_t nl = strlen(name);
-    if ((nl > 6 && strcmp(name + nl - 6, ".scale") == 0) ||
-        (nl > 11 && strcmp(name + nl - 11, ".loss_scale") == 0))
-        return fail_at(c, LEV_E_UNKNOWN, line, field,
-                       "'%s' is a parameter of levsim sweep and levsim fit "
-                       "(--param %s=...), not a vehicle key: set the table "
-                       "itself, or write the scaled vehicle with levsim fit "
-                       "--vehicle-out", field, field);
-    int k = nearest_key(sect, name);
-    if (k >= 0)
-        return fail_at(c, LEV_E_UNKNOWN, line, field,
-                       "unknown key '%s' in [%s]; did you mean '%s'?", name,
-                       SECTION_NAMES[sect], KEYS[k].key);
-    return fail_at(c, LEV_E_UNKNOWN, line, field,
-                   "unknown key '%s' in [%s] (docs/vehicle-file.md lists "
-                   "the keys)",
-                   name, SECTION_NAMES[sect]);
-}
-
-static int unknown_section(ctx *c, int line, const char *name)
-{
-    int best = -1, best_d = 99;
-    for (int s = 0; s < S_COUNT; s++) {
-        int d = edit_distance(name, SECTION_NAMES[s]);
-        if (d < best_d) {
-            best_d = d;
-            best = s;
-        }
-    }
-    if (best >= 0 && best_d <= 2 && (size_t)best_d < strlen(name))
-        return fail_at(c, LEV_E_UNKNOWN, line, "",
-                       "unknown section [%s]; did you mean [%s]?", name,
-                       SECTION_NAMES[best]);
-    char list[200] = "";
-    size_t used = 0;
-    for (int s = 0; s < S_COUNT && used < sizeof list; s++)
-        used += (size_t)snprintf(list + used, sizeof list - used, "%s[%s]",
-                                 s ? ", " : "", SECTION_NAMES[s]);
-    return fail_at(c, LEV_E_UNKNOWN, line, "",
-                   "unknown section [%s] (sections: %s)", name, list);
-}
-
-/* ------------------------------------------------------------------ */
-/* Lexer                                                                */
-/* ------------------------------------------------------------------ */
-
-static void skip_blank(ctx *c)
-{
-    while (*c->p == ' ' || *c->p == '\t')
-        c->p++;
-}
-
-static int at_line_end(const ctx *c)
-{
-    char ch = *c->p;
-    return ch == '\0' || ch == '\n' || ch == '#' ||
-           (ch == '\r' && c->p[1] == '\n');
-}
-
-/* Consumes one line end; at '\0' does nothing. */
-static int newline(ctx *c, const char *field)
-{
-    if (*c->p == '\r') {
-        if (c->p[1] != '\n')
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "carriage return without a line feed");
-        c->p++;
-    }
-    if (*c->p == '\n') {
-        c->p++;
-        c->lineno++;
-    }
-    return LEV_OK;
-}
-
-static void skip_comment(ctx *c)
-{
-    if (*c->p == '#')
-        while (*c->p && *c->p != '\n' && *c->p != '\r')
-            c->p++;
-}
-
-/* After a statement: blanks, an optional comment, then the line end. */
-static int end_statement(ctx *c, const char *field, const char *after)
-{
-    skip_blank(c);
-    skip_comment(c);
-    if (*c->p == '\0')
-        return LEV_OK;
-    if (*c->p == '\n' || *c->p == '\r')
-        return newline(c, field);
-    const char *s = c->p;
-    size_t n = 0;
-    while (s[n] && s[n] != '\n' && s[n] != '\r' && n < 40)
-        n++;
-    /* "mass_kg = 898,5": say what the ',5' most likely is */
-    int comma = s[0] == ',' && isdigit((unsigned char)s[1]) &&
-                c->val.kind == V_NUM && strcmp(after, "the value") == 0;
-    return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                   "unexpected text after %s: '%.*s'%s", after, (int)n, s,
-                   comma ? " (a decimal comma? write decimals with '.')" : "");
-}
-
-/* Inside arrays: blanks, comments and line ends. */
-static int skip_space_nl(ctx *c, const char *field)
-{
-    for (;;) {
-        skip_blank(c);
-        skip_comment(c);
-        if (*c->p == '\n' || *c->p == '\r') {
-            int st = newline(c, field);
-            if (st)
-                return st;
-            continue;
-        }
-        return LEV_OK;
-    }
-}
-
-static void put_utf8(unsigned long cp, char *out, size_t *n)
-{
-    if (cp < 0x80) {
-        out[(*n)++] = (char)cp;
-    } else if (cp < 0x800) {
-        out[(*n)++] = (char)(0xC0 | (cp >> 6));
-        out[(*n)++] = (char)(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-        out[(*n)++] = (char)(0xE0 | (cp >> 12));
-        out[(*n)++] = (char)(0x80 | ((cp >> 6) & 0x3F));
-        out[(*n)++] = (char)(0x80 | (cp & 0x3F));
-    } else {
-        out[(*n)++] = (char)(0xF0 | (cp >> 18));
-        out[(*n)++] = (char)(0x80 | ((cp >> 12) & 0x3F));
-        out[(*n)++] = (char)(0x80 | ((cp >> 6) & 0x3F));
-        out[(*n)++] = (char)(0x80 | (cp & 0x3F));
-    }
-}
-
-/* A "basic" (escapes) or 'literal' string on one line. */
-static int read_string(ctx *c, const char *field)
-{
-    value *v = &c->val;
-    char quote = *c->p++;
-    int line = c->lineno;
-    size_t n = 0;
-    for (;;) {
-        unsigned char ch = (unsigned char)*c->p;
-        if (ch == '\0' || ch == '\n' || ch == '\r')
-            return fail_at(c, LEV_E_PARSE, line, field,
-                           "unterminated string: no closing %c on the line",
-                           quote);
-        if (ch == (unsigned char)quote) {
-            c->p++;
-            break;
-        }
-        if ((ch < 0x20 && ch != '\t') || ch == 0x7F)
-            return fail_at(c, LEV_E_PARSE, line, field,
-                           "control character 0x%02X in a string", ch);
-        if (n + 5 >= MAX_STR)
-            return fail_at(c, LEV_E_PARSE, line, field,
-                           "string too long (at most %d bytes)", MAX_STR - 5);
-        if (quote == '"' && ch == '\\') {
-            char e = c->p[1];
-            c->p += 2;
-            switch (e) {
-            case 'b': v->str[n++] = '\b'; break;
-            case 't': v->str[n++] = '\t'; break;
-            case 'n': v->str[n++] = '\n'; break;
-            case 'f': v->str[n++] = '\f'; break;
-            case 'r': v->str[n++] = '\r'; break;
-            case '"': v->str[n++] = '"'; break;
-            case '\\': v->str[n++] = '\\'; break;
-            case 'u':
-            case 'U': {
-                int digits = e == 'u' ? 4 : 8;
-                unsigned long cp = 0;
-                for (int i = 0; i < digits; i++) {
-                    char h = c->p[i];
-                    if (!isxdigit((unsigned char)h))
-                        return fail_at(c, LEV_E_PARSE, line, field,
-                                       "\\%c needs %d hex digits", e, digits);
-                    cp = cp * 16 + (unsigned long)(isdigit((unsigned char)h)
-                                                       ? h - '0'
-                                                       : tolower((unsigned char)h) - 'a' + 10);
-                }
-                c->p += digits;
-                if (cp == 0 || (cp >= 0xD800 && cp <= 0xDFFF) || cp > 0x10FFFF)
-                    return fail_at(c, LEV_E_PARSE, line, field,
-                                   "\\%c escape U+%04lX is not allowed", e, cp);
-                put_utf8(cp, v->str, &n);
-                break;
-            }
-            default:
-                return fail_at(c, LEV_E_PARSE, line, field,
-                               "invalid escape '\\%c' in a string",
-                               e ? e : '0');
-            }
-            continue;
-        }
-        v->str[n++] = (char)ch;
-        c->p++;
-    }
-    v->str[n] = '\0';
-    v->kind = V_STR;
-    return LEV_OK;
-}
-
-static int unterminated(ctx *c, int open_line, const char *field)
-{
-    return fail_at(c, LEV_E_PARSE, open_line, field,
-                   "unterminated array: no ']' for the '[' on line %d",
-                   open_line);
-}
-
-/* Numbers up to ']' (the '[' is consumed).  At most `max` of them. */
-static int read_numbers(ctx *c, const char *field, int open_line, int max,
-                        double *d, int *dline, int *count, const char *what)
-{
-    int n = 0;
-    *count = 0;
-    for (;;) {
-        int st = skip_space_nl(c, field);
-        if (st)
-            return st;
-        char ch = *c->p;
-        if (ch == '\0')
-            return unterminated(c, open_line, field);
-        if (ch == ']') {
-            c->p++;
-            *count = n;
-            return LEV_OK;
-        }
-        if (ch == '[')
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "element %d: expected a number, got an array "
-                           "(arrays nest at most two deep)",
-                           n + 1);
-        if (ch == '"' || ch == '\'')
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "element %d: expected a number, got a string",
-                           n + 1);
-        if (ch == ',')
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "element %d: missing value before ','", n + 1);
-        int el_line = c->lineno;
-        const char *s = c->p;
-        while (!is_delim(*c->p))
-            c->p++;
-        size_t len = (size_t)(c->p - s);
-        double x = 0.0;
-        int r = toml_number(s, len) ? vt_scan_number(s, len, &x) : 1;
-        if (r == 1)
-            return fail_at(c, LEV_E_PARSE, el_line, field,
-                           "element %d: expected a number as TOML writes one "
-                           "(e.g. 12, -0.5, 1e-3; no leading zero, digits on "
-                           "both sides of the dot), got '%.*s'", n + 1,
-                           len > 40 ? 40 : (int)len, s);
-        if (r == 2)
-            return fail_at(c, LEV_E_INVALID, el_line, field,
-                           "element %d is NaN: only finite numbers are "
-                           "allowed",
-                           n + 1);
-        if (r == 3)
-            return fail_at(c, LEV_E_INVALID, el_line, field,
-                           "element %d is infinite or beyond the range of "
-                           "a double",
-                           n + 1);
-        if (n == max)
-            return fail_at(c, LEV_E_RANGE, el_line, field,
-                           "too many values: at most %d %s", max, what);
-        d[n] = x;
-        dline[n] = el_line;
-        n++;
-        st = skip_space_nl(c, field);
-        if (st)
-            return st;
-        ch = *c->p;
-        if (ch == ',') {
-            c->p++;
-            continue;
-        }
-        if (ch == ']') {
-            c->p++;
-            *count = n;
-            return LEV_OK;
-        }
-        if (ch == '\0')
-            return unterminated(c, open_line, field);
-        return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                       "expected ',' or ']' after element %d (is the '[' "
-                       "on line %d missing its ']'?)",
-                       n, open_line);
-    }
-}
-
-static int read_array(ctx *c, int key, const char *field)
-{
-    value *v = &c->val;
-    int open_line = c->lineno;
-    c->p++;
-    int st = skip_space_nl(c, field);
-    if (st)
-        return st;
-    if (KEYS[key].type == T_ARR1) {
-        if (*c->p == '[')
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "expected an array of numbers, got an array of "
-                           "arrays");
-        v->kind = V_ARR1;
-        st = read_numbers(c, field, open_line, LEV_TABLE1_MAX, v->d, v->dline,
-                          &v->n, "in a table");
-        if (!st && v->n == 0)
-            return fail_at(c, LEV_E_PARSE, open_line, field,
-                           "empty array: give at least one value");
-        return st;
-    }
-    v->kind = V_ARR2;
-    v->rows = v->cols = 0;
-    if (*c->p != '[' && *c->p != ']' && *c->p != '\0')
-        return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                       "expected a map: an array of rows, [[...], [...]]");
-    for (;;) {
-        st = skip_space_nl(c, field);
-        if (st)
-            return st;
-        char ch = *c->p;
-        if (ch == '\0')
-            return unterminated(c, open_line, field);
-        if (ch == ']') {
-            c->p++;
-            break;
-        }
-        if (ch != '[')
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "row %d: expected a row '[...]' of the map",
-                           v->rows + 1);
-        if (v->rows == LEV_TABLE2_MAX)
-            return fail_at(c, LEV_E_RANGE, c->lineno, field,
-                           "too many rows: at most %d", LEV_TABLE2_MAX);
-        int row_line = c->lineno;
-        c->p++;
-        int n = 0;
-        st = read_numbers(c, field, row_line, LEV_TABLE2_MAX, v->rowbuf,
-                          v->rowline, &n, "in a row");
-        if (st)
-            return st;
-        if (n == 0)
-            return fail_at(c, LEV_E_PARSE, row_line, field, "row %d is empty",
-                           v->rows + 1);
-        if (v->rows == 0)
-            v->cols = n;
-        else if (n != v->cols)
-            return fail_at(c, LEV_E_PARSE, row_line, field,
-                           "ragged map: row %d has %d value%s, row 1 has %d",
-                           v->rows + 1, n, n == 1 ? "" : "s", v->cols);
-        for (int j = 0; j < n; j++) {
-            v->d[v->rows * v->cols + j] = v->rowbuf[j];
-            v->dline[v->rows * v->cols + j] = v->rowline[j];
-        }
-        v->rline[v->rows++] = row_line;
-        st = skip_space_nl(c, field);
-        if (st)
-            return st;
-        ch = *c->p;
-        if (ch == ',') {
-            c->p++;
-            continue;
-        }
-        if (ch == ']') {
-            c->p++;
-            break;
-        }
-        if (ch == '\0')
-            return unterminated(c, open_line, field);
-        return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                       "expected ',' or ']' after row %d (is the '[' on "
-                       "line %d missing its ']'?)",
-                       v->rows, open_line);
-    }
-    if (v->rows == 0)
-        return fail_at(c, LEV_E_PARSE, open_line, field,
-                       "empty map: give at least one row");
-    return LEV_OK;
-}
-
-static const char *type_name(int type)
-{
-    switch (type) {
-    case T_NUM: return "a number";
-    case T_INT: return "a whole number";
-    case T_STR: return "a string";
-    case T_ARR1: return "an array of numbers";
-    default: return "a map (an array of rows)";
-    }
-}
-
-/* Reads the value at c->p for `key`.  `raw_strings`: a string key takes
- * the rest of the text as it is when it is not quoted (--set). */
-static int read_value(ctx *c, int key, int raw_strings)
-{
-    value *v = &c->val;
-    char field[96];
-    key_field(key, field, sizeof field);
-    char ch = *c->p;
-    if (ch == '[') {
-        if (KEYS[key].type != T_ARR1 && KEYS[key].type != T_ARR2)
-            return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                           "expected %s, got an array",
-                           type_name(KEYS[key].type));
-        return read_array(c, key, field);
-    }
-    if (ch == '"' || ch == '\'')
-        return read_string(c, field);
-    if (raw_strings && KEYS[key].type == T_STR) {
-        size_t n = strlen(c->p);
-        while (n > 0 && isspace((unsigned char)c->p[n - 1]))
-            n--;
-        if (n >= MAX_STR - 5)
-            return fail_at(c, LEV_E_PARSE, 0, field,
-                           "string too long (at most %d bytes)", MAX_STR - 5);
-        memcpy(v->str, c->p, n);
-        v->str[n] = '\0';
-        c->p += n;
-        v->kind = V_STR;
-        return LEV_OK;
-    }
-    const char *s = c->p;
-    while (!is_delim(*c->p))
-        c->p++;
-    size_t len = (size_t)(c->p - s);
-    if (len == 0)
-        return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                       "expected a value, got '%c'", *s);
-    size_t keep = len < MAX_STR - 1 ? len : MAX_STR - 1;
-    memcpy(v->str, s, keep);
-    v->str[keep] = '\0';
-    if (strcmp(v->str, "true") == 0 || strcmp(v->str, "false") == 0) {
-        v->kind = V_BOOL;
-        return LEV_OK;
-    }
-    int r = vt_scan_number(s, len, &v->num);
-    /* what starts as a number must be one as TOML writes it (0x1p10, 9.,
-     * 0900 are not) */
-    int numeric = isdigit((unsigned char)s[0]) ||
-                  (len > 1 && (s[0] == '+' || s[0] == '-' || s[0] == '.') &&
-                   (isdigit((unsigned char)s[1]) || s[1] == '.'));
-    for (size_t i = 0; numeric && i < len; i++)
-        numeric = isxdigit((unsigned char)s[i]) || strchr("+-.xXpP", s[i]);
-    if ((r != 1 || numeric) && !toml_number(s, len))
-        return fail_at(c, LEV_E_PARSE, c->lineno, field,
-                       "'%s' is not a number as TOML writes one (e.g. 12, "
-                       "-0.5, 1e-3; no leading zero, digits on both sides of "
-                       "the dot, no hexadecimal)",
-                       v->str);
-    if (r == 2)
-        return fail_at(c, LEV_E_INVALID, c->lineno, field,
-                       "NaN is not allowed: give a finite number");
-    if (r == 3)
-        return fail_at(c, LEV_E_INVALID, c->lineno, field,
-                       "'%s' is infinite or beyond the range of a double: "
-                       "give a finite number",
-                       v->str);
-    v->kind = r == 0 ? V_NUM : V_WORD;
-    return LEV_OK;
-}
-
-/* ------------------------------------------------------------------ */
 /* Values into the vehicle                                              */
 /* ------------------------------------------------------------------ */
 
-static int in_range(const key_spec *k, double x)
-{
-    if (k->flags & R_LO) {
-        if ((k->flags & R_LO_OPEN) ? !(x > k->lo) : !(x >= k->lo))
-            return 0;
-    }
-    if (k->flags & R_HI) {
-        if ((k->flags & R_HI_OPEN) ? !(x < k->hi) : !(x <= k->hi))
-            return 0;
-    }
-    return 1;
-}
-
-static void range_text(const key_spec *k, char *buf, size_t size)
-{
-    unsigned f = k->flags;
-    if ((f & R_LO) && (f & R_HI))
-        snprintf(buf, size, "in %c%g, %g%c", (f & R_LO_OPEN) ? '(' : '[',
-                 k->lo, k->hi, (f & R_HI_OPEN) ? ')' : ']');
-    else if (f & R_LO)
-        snprintf(buf, size, "%s %g", (f & R_LO_OPEN) ? ">" : ">=", k->lo);
-    else if (f & R_HI)
-        snprintf(buf, size, "%s %g", (f & R_HI_OPEN) ? "<" : "<=", k->hi);
-    else
-        snprintf(buf, size, "finite");
-}
+/* keys of each table: axis, values (1-D); x, y, z, file (2-D; -1: none) */
+static const int T1_KEYS[T1_COUNT][2] = {
+    {K_GB_EFF_RATIO, K_GB_EFF},
+    {K_M_CURVE_W, K_M_CURVE_T},
+    {K_SOC_OCV, K_OCV},
+    {K_SOC_R, K_R},
+    {K_CHG_SOC, K_CHG_P},
+    {K_TH_CHG_TEMP, K_TH_CHG_FACTOR},
+    {K_TH_TEMP, K_TH_OCV_SHIFT},
+    {K_TH_TEMP, K_TH_R_FACTOR},
+    {K_TH_TEMP, K_TH_CAP_FACTOR}};
+static const int T2_KEYS[T2_COUNT][4] = {
+    {K_MAP_SPEED, K_MAP_POWER, K_MAP_RATIO, K_MAP_FILE},
+    {K_M_EFF_T, K_M_EFF_W, K_M_EFF, K_M_EFF_FILE},
+    {K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_OCV, -1},
+    {K_TH_MAP_SOC, K_TH_MAP_TEMP, K_TH_R, -1}};
 
 /* Checks the elements of an array value for `key`: range and, for axes,
  * strictly increasing.  Returns the status and fills msg / *bad. cols > 0:
@@ -1142,7 +140,7 @@ static void range_text(const key_spec *k, char *buf, size_t size)
 static int check_elements(int key, const double *d, int n, int cols,
                           char *msg, size_t size, int *bad)
 {
-    const key_spec *k = &KEYS[key];
+    const key_spec *k = &vt_keys[key];
     char where[48], range[64];
     for (int i = 0; i < n; i++) {
         if (cols > 0)
@@ -1150,8 +148,8 @@ static int check_elements(int key, const double *d, int n, int cols,
                      i % cols + 1);
         else
             snprintf(where, sizeof where, "element %d", i + 1);
-        if (!in_range(k, d[i])) {
-            range_text(k, range, sizeof range);
+        if (!vt_in_range(k, d[i])) {
+            vt_range_text(k, range, sizeof range);
             snprintf(msg, size, "%s must be %s, got %.17g", where, range,
                      d[i]);
             *bad = i;
@@ -1279,7 +277,7 @@ static void resolve_path(const char *dir, const char *name, char *out,
 
 static int load_map_file(ctx *c, int key, int line)
 {
-    int t = KEYS[key].tab;
+    int t = vt_keys[key].tab;
     const int *keys = T2_KEYS[t];
     char path[1024];
     int too_long;
@@ -1305,13 +303,13 @@ static int load_map_file(ctx *c, int key, int line)
     int bad = 0;
     if ((st = check_elements(keys[0], m->x, m->nx, 0, msg, sizeof msg, &bad)))
         return failk(c, st, line, key, "%s:%d: x axis (%s): %s", path,
-                     rl[bad], KEYS[keys[0]].key, msg);
+                     rl[bad], vt_keys[keys[0]].key, msg);
     if ((st = check_elements(keys[1], m->y, m->ny, 0, msg, sizeof msg, &bad)))
         return failk(c, st, line, key, "%s:%d: y axis (%s): %s", path, hl,
-                     KEYS[keys[1]].key, msg);
+                     vt_keys[keys[1]].key, msg);
     if ((st = check_elements(keys[2], m->z, m->nx * m->ny, m->ny, msg,
                              sizeof msg, &bad))) {
-        key_field(keys[2], zf, sizeof zf);
+        vt_key_field(keys[2], zf, sizeof zf);
         return failk(c, st, line, key, "%s:%d: %s: %s", path,
                      rl[bad / m->ny], zf, msg);
     }
@@ -1334,23 +332,10 @@ static const char *kind_text(const value *v, char *buf, size_t size)
     return buf;
 }
 
-static double convert(int conv, double x)
-{
-    switch (conv) {
-    case C_KMH: return x / KMH_PER_MPS;
-    case C_RPM: return x * RPM_TO_RADPS;
-    case C_PCT: return atan(x / 100.0);
-    case C_DEG: return x * DEG_TO_RAD;
-    case C_PER_KMH: return x * KMH_PER_MPS;               /* N/(km/h) -> N s/m */
-    case C_PER_KMH2: return x * KMH_PER_MPS * KMH_PER_MPS; /* N/(km/h)^2       */
-    default: return x;
-    }
-}
-
 /* Stores the value just read for `key` given on `line`. */
-static int apply(ctx *c, int key, int line)
+int vt_apply(ctx *c, int key, int line)
 {
-    const key_spec *k = &KEYS[key];
+    const key_spec *k = &vt_keys[key];
     value *v = &c->val;
     lev_vehicle *w = &c->work;
     char buf[96], range[64], msg[200];
@@ -1360,9 +345,9 @@ static int apply(ctx *c, int key, int line)
     if (k->type == T_NUM || k->type == T_INT) {
         if (v->kind != V_NUM)
             return failk(c, LEV_E_PARSE, line, key, "expected %s, got %s",
-                         type_name(k->type), kind_text(v, buf, sizeof buf));
-        if (!in_range(k, v->num)) {
-            range_text(k, range, sizeof range);
+                         vt_type_name(k->type), kind_text(v, buf, sizeof buf));
+        if (!vt_in_range(k, v->num)) {
+            vt_range_text(k, range, sizeof range);
             return failk(c, LEV_E_INVALID, line, key, "must be %s, got %s",
                          range, v->str);
         }
@@ -1387,7 +372,7 @@ static int apply(ctx *c, int key, int line)
         int want = k->type == T_ARR2 ? V_ARR2 : V_ARR1;
         if (v->kind != want)
             return failk(c, LEV_E_PARSE, line, key,
-                         "expected %s, got %s%s", type_name(k->type),
+                         "expected %s, got %s%s", vt_type_name(k->type),
                          kind_text(v, buf, sizeof buf),
                          v->kind == V_NUM && k->type == T_ARR1
                              ? " (a table of one value is written [x])"
@@ -1402,10 +387,10 @@ static int apply(ctx *c, int key, int line)
 
     switch (k->act) {
     case A_FIELD:
-        *(double *)(void *)((char *)w + k->off) = convert(k->conv, v->num);
+        *(double *)(void *)((char *)w + k->off) = vt_convert(k->conv, v->num);
         break;
     case A_ABC:
-        *(double *)(void *)((char *)w + k->off) = convert(k->conv, v->num);
+        *(double *)(void *)((char *)w + k->off) = vt_convert(k->conv, v->num);
         w->road_load_abc = 1;
         break;
     case A_ROAD_LOAD:
@@ -1554,7 +539,7 @@ static int conflict(ctx *c, int a, int b)
     int other = later == a ? b : a;
     return failk(c, LEV_E_INVALID, c->line[later], later,
                  "conflicts with %s on line %d: give one or the other",
-                 KEYS[other].key, c->line[other]);
+                 vt_keys[other].key, c->line[other]);
 }
 
 static int first_given(const ctx *c, const int *keys, int n)
@@ -1610,7 +595,7 @@ static int check_conflicts(ctx *c)
                              "the mass parts come together: %s is missing "
                              "(mass_kg = bodywork + powertrain + battery "
                              "units * unit mass + driver)%s",
-                             KEYS[MASS_PARTS[i]].key,
+                             vt_keys[MASS_PARTS[i]].key,
                              c->set_mode ? "; with --set, set vehicle.mass_kg"
                                          : "");
     }
@@ -1624,7 +609,7 @@ static int check_conflicts(ctx *c)
                              "the frontal area dimensions come together: %s "
                              "is missing (A_f = (w*(h-hgc) + "
                              "2*hgc*w_tyre)/1e6)%s",
-                             KEYS[DIMS[i]].key,
+                             vt_keys[DIMS[i]].key,
                              c->set_mode
                                  ? "; with --set, set vehicle.frontal_area_m2"
                                  : "");
@@ -1720,15 +705,15 @@ static int assemble_table1(ctx *c, int t)
         if (gx)
             return failk(c, LEV_E_INVALID, c->line[ky], ky,
                          "has %d values but %s has %d", c->t1_ny[t],
-                         KEYS[kx].key, n);
+                         vt_keys[kx].key, n);
         return failk(c, LEV_E_INVALID, c->line[ky], ky,
                      "has %d values but the current %s has %d: give %s too",
-                     c->t1_ny[t], KEYS[kx].key, n, KEYS[kx].key);
+                     c->t1_ny[t], vt_keys[kx].key, n, vt_keys[kx].key);
     }
     if (gx && !gy && n != dst->n)
         return failk(c, LEV_E_INVALID, c->line[kx], kx,
                      "has %d values but the current %s has %d: give %s too",
-                     n, KEYS[ky].key, dst->n, KEYS[ky].key);
+                     n, vt_keys[ky].key, dst->n, vt_keys[ky].key);
     lev_table1 out;
     memset(&out, 0, sizeof out);
     out.n = n;
@@ -1763,23 +748,23 @@ static int assemble_table2(ctx *c, int t)
     if (gx && c->t2_nx[t] != rows)
         return failk(c, LEV_E_INVALID, c->line[k[0]], k[0],
                      "has %d values but %s %s %d rows%s", c->t2_nx[t],
-                     gz ? "" : "the current", KEYS[k[2]].key, rows,
+                     gz ? "" : "the current", vt_keys[k[2]].key, rows,
                      gz ? "" : ": give the map too");
     if (gy && c->t2_ny[t] != cols)
         return failk(c, LEV_E_INVALID, c->line[k[1]], k[1],
                      "has %d values but %s %s has %d columns%s", c->t2_ny[t],
-                     gz ? "" : "the current", KEYS[k[2]].key, cols,
+                     gz ? "" : "the current", vt_keys[k[2]].key, cols,
                      gz ? "" : ": give the map too");
     if (gz && !gx && rows != dst->nx)
         return failk(c, LEV_E_INVALID, c->line[k[2]], k[2],
                      "has %d rows but the current %s has %d values: give %s "
                      "too",
-                     rows, KEYS[k[0]].key, dst->nx, KEYS[k[0]].key);
+                     rows, vt_keys[k[0]].key, dst->nx, vt_keys[k[0]].key);
     if (gz && !gy && cols != dst->ny)
         return failk(c, LEV_E_INVALID, c->line[k[2]], k[2],
                      "has %d columns but the current %s has %d values: give "
                      "%s too",
-                     cols, KEYS[k[1]].key, dst->ny, KEYS[k[1]].key);
+                     cols, vt_keys[k[1]].key, dst->ny, vt_keys[k[1]].key);
     lev_table2 *out = &c->tmp2;
     memset(out, 0, sizeof *out);
     out->nx = rows;
@@ -1906,28 +891,28 @@ static int thermal_maps(ctx *c)
             if (gz[m])
                 return failk(c, LEV_E_INVALID, c->line[kx], kx,
                              "has %d values but %s (line %d) has %d rows",
-                             c->t2_nx[t], KEYS[kz].key, c->line[kz], rows);
+                             c->t2_nx[t], vt_keys[kz].key, c->line[kz], rows);
             return failk(c, LEV_E_INVALID, c->line[kx], kx,
                          "has %d values but the current %s map has %d rows: "
                          "give %s too",
-                         c->t2_nx[t], KEYS[kz].key, rows, KEYS[kz].key);
+                         c->t2_nx[t], vt_keys[kz].key, rows, vt_keys[kz].key);
         }
         if (gy && c->t2_ny[t] != cols) {
             if (gz[m])
                 return failk(c, LEV_E_INVALID, c->line[ky], ky,
                              "has %d values but %s (line %d) has %d columns",
-                             c->t2_ny[t], KEYS[kz].key, c->line[kz], cols);
+                             c->t2_ny[t], vt_keys[kz].key, c->line[kz], cols);
             return failk(c, LEV_E_INVALID, c->line[ky], ky,
                          "has %d values but the current %s map has %d "
                          "columns: give %s too",
-                         c->t2_ny[t], KEYS[kz].key, cols, KEYS[kz].key);
+                         c->t2_ny[t], vt_keys[kz].key, cols, vt_keys[kz].key);
         }
         if ((!gx || !gy) && !cur)
             return failk(c, LEV_E_INVALID, c->line[kz], kz,
                          "has no current map to take its %s from: give %s "
                          "too%s",
                          !gx ? "SOC axis" : "temperature axis",
-                         !gx ? KEYS[kx].key : KEYS[ky].key, set_hint(c));
+                         !gx ? vt_keys[kx].key : vt_keys[ky].key, set_hint(c));
         if (!gx && cur->nx != rows)
             return failk(c, LEV_E_INVALID, c->line[kz], kz,
                          "has %d rows but the current map_soc has %d values: "
@@ -2047,7 +1032,7 @@ static int build_tables(ctx *c)
                     continue;
                 size_t nk = strlen(keys), nv = strlen(values);
                 snprintf(keys + nk, sizeof keys - nk, "%s%s",
-                         missing ? ", " : "", KEYS[BASE[i].key].key);
+                         missing ? ", " : "", vt_keys[BASE[i].key].key);
                 snprintf(values + nv, sizeof values - nv, "%s%s",
                          missing ? ", " : "", BASE[i].value);
                 missing++;
@@ -2117,235 +1102,6 @@ static int finish(ctx *c)
 }
 
 /* ------------------------------------------------------------------ */
-/* Statements                                                           */
-/* ------------------------------------------------------------------ */
-
-static int section_header(ctx *c, int *sect)
-{
-    int line = c->lineno;
-    c->p++;
-    if (*c->p == '[')
-        return fail_at(c, LEV_E_PARSE, line, "",
-                       "arrays of tables ([[...]]) are not supported");
-    const char *s = c->p;
-    while (*c->p && *c->p != ']' && *c->p != '\n' && *c->p != '\r' &&
-           *c->p != '#')
-        c->p++;
-    if (*c->p != ']')
-        return fail_at(c, LEV_E_PARSE, line, "",
-                       "section header without its closing ']'");
-    const char *e = c->p;
-    c->p++;
-    while (s < e && (*s == ' ' || *s == '\t'))
-        s++;
-    while (e > s && (e[-1] == ' ' || e[-1] == '\t'))
-        e--;
-    char name[64];
-    size_t n = (size_t)(e - s);
-    if (n == 0)
-        return fail_at(c, LEV_E_PARSE, line, "", "empty section name");
-    if (n >= sizeof name)
-        n = sizeof name - 1;
-    memcpy(name, s, n);
-    name[n] = '\0';
-    for (size_t i = 0; i < n; i++)
-        if (!is_bare(name[i]) && name[i] != '.')
-            return fail_at(c, LEV_E_PARSE, line, "",
-                           "invalid section name [%s]", name);
-    int found = find_section(name);
-    if (found < 0)
-        return unknown_section(c, line, name);
-    if (c->section_line[found])
-        return fail_at(c, LEV_E_PARSE, line, "",
-                       "section [%s] appears twice (first on line %d)", name,
-                       c->section_line[found]);
-    c->section_line[found] = line;
-    *sect = found;
-    return end_statement(c, "", "the section header");
-}
-
-/* `base = "NAME"` before any section: the file starts from that preset
- * (in place of the base the caller gave), so that a car's file does not
- * inherit the quadricycle's values it leaves out. */
-static int base_key(ctx *c, int line)
-{
-    if (c->base_line)
-        return fail_at(c, LEV_E_PARSE, line, "base",
-                       "duplicate key (first given on line %d)", c->base_line);
-    if (c->set_mode)
-        return fail_at(c, LEV_E_PARSE, line, "base",
-                       "base names the preset a vehicle file starts from: "
-                       "give it with --vehicle, not --set");
-    skip_blank(c);
-    if (*c->p != '=')
-        return fail_at(c, LEV_E_PARSE, line, "base", "expected '=' after the key");
-    c->p++;
-    skip_blank(c);
-    if (*c->p != '"' && *c->p != '\'')
-        return fail_at(c, LEV_E_PARSE, line, "base",
-                       "expected a preset name in quotes, e.g. base = \"changchun\"");
-    int st = read_string(c, "base");
-    if (st)
-        return st;
-    lev_error perr;
-    lev_error_clear(&perr);
-    if (lev_vehicle_preset(c->val.str, &c->defbase, &perr)) {
-        const char *msg = perr.message;
-        size_t nf = strlen(perr.field);
-        if (nf && strncmp(msg, perr.field, nf) == 0 && msg[nf] == ':')
-            msg += nf + 2; /* the preset's own "vehicle: " */
-        return fail_at(c, LEV_E_UNKNOWN, line, "base", "%s", msg);
-    }
-    c->base = &c->defbase;
-    memcpy(&c->work, c->base, sizeof c->work);
-    c->base_line = line;
-    c->base_thesis = strcmp(c->val.str, "quadricycle") == 0 ||
-                     strcmp(c->val.str, "quadricycle-initial") == 0;
-    return end_statement(c, "base", "the value");
-}
-
-static int key_value(ctx *c, int sect)
-{
-    int line = c->lineno;
-    const char *s = c->p;
-    while (is_bare(*c->p))
-        c->p++;
-    char name[96];
-    size_t n = (size_t)(c->p - s);
-    if (n >= sizeof name)
-        return fail_at(c, LEV_E_PARSE, line, "", "key too long: '%.40s...'", s);
-    memcpy(name, s, n);
-    name[n] = '\0';
-    if (sect < 0 && strcmp(name, "base") == 0)
-        return base_key(c, line);
-    if (sect < 0) {
-        for (int k = 0; k < K_COUNT; k++)
-            if (strcmp(KEYS[k].key, name) == 0)
-                return fail_at(c, LEV_E_PARSE, line, name,
-                               "key '%s' comes before any section header "
-                               "(it belongs in [%s])",
-                               name, SECTION_NAMES[KEYS[k].sect]);
-        return fail_at(c, LEV_E_PARSE, line, name,
-                       "key '%s' comes before any section header", name);
-    }
-    if (*c->p == '.')
-        return fail_at(c, LEV_E_PARSE, line, name,
-                       "dotted keys are not supported: put the key under "
-                       "its [section] header");
-    int key = find_key(sect, name);
-    if (key < 0)
-        return unknown_key(c, line, sect, name);
-    char field[96];
-    key_field(key, field, sizeof field);
-    skip_blank(c);
-    if (*c->p != '=')
-        return fail_at(c, LEV_E_PARSE, line, field,
-                       "expected '=' after the key");
-    c->p++;
-    skip_blank(c);
-    if (at_line_end(c))
-        return fail_at(c, LEV_E_PARSE, line, field,
-                       "missing value after '='");
-    if (c->given[key])
-        return fail_at(c, LEV_E_PARSE, line, field,
-                       "duplicate key (first given on line %d)",
-                       c->line[key]);
-    int st = read_value(c, key, 0);
-    if (!st)
-        st = apply(c, key, line);
-    if (!st)
-        st = end_statement(c, field, "the value");
-    return st;
-}
-
-/* The line of the first byte of text that is not UTF-8 (overlong forms,
- * surrogates and code points above U+10FFFF included), 0 when all is. */
-static int bad_utf8_line(const char *text)
-{
-    const unsigned char *p = (const unsigned char *)text;
-    int line = 1;
-    while (*p) {
-        unsigned c = *p;
-        int n = c < 0x80 ? 1 : (c & 0xE0) == 0xC0 ? 2 : (c & 0xF0) == 0xE0 ? 3
-                : (c & 0xF8) == 0xF0 ? 4 : 0;
-        if (n == 0)
-            return line;
-        unsigned cp = n == 1 ? c : c & (0x7Fu >> n);
-        for (int k = 1; k < n; k++) {
-            if ((p[k] & 0xC0) != 0x80)
-                return line;
-            cp = cp << 6 | (p[k] & 0x3F);
-        }
-        static const unsigned MIN[5] = {0, 0, 0x80, 0x800, 0x10000};
-        if (cp < MIN[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))
-            return line;
-        line += c == '\n';
-        p += n;
-    }
-    return 0;
-}
-
-static int parse_statements(ctx *c, const char *text)
-{
-    c->p = text;
-    c->lineno = 1;
-    if ((unsigned char)c->p[0] == 0xEF && (unsigned char)c->p[1] == 0xBB &&
-        (unsigned char)c->p[2] == 0xBF)
-        return fail_at(c, LEV_E_PARSE, 1, "",
-                       "the file starts with a byte-order mark, which TOML "
-                       "does not allow: save it as UTF-8 without one");
-    int bad = c->set_mode ? 0 : bad_utf8_line(text);
-    if (bad)
-        return fail_at(c, LEV_E_PARSE, bad, "",
-                       "a byte that is not UTF-8: a vehicle file is UTF-8 "
-                       "text (TOML)");
-    int sect = -1;
-    for (;;) {
-        skip_blank(c);
-        char ch = *c->p;
-        int st;
-        if (ch == '\0')
-            return LEV_OK;
-        if (ch == '#' || ch == '\n' || ch == '\r')
-            st = end_statement(c, "", "a comment");
-        else if (ch == '[')
-            st = section_header(c, &sect);
-        else if (is_bare(ch))
-            st = key_value(c, sect);
-        else if (ch == '"' || ch == '\'')
-            st = fail_at(c, LEV_E_PARSE, c->lineno, "",
-                         "quoted keys are not supported");
-        else if (isprint((unsigned char)ch))
-            st = fail_at(c, LEV_E_PARSE, c->lineno, "",
-                         "unexpected character '%c'", ch);
-        else
-            st = fail_at(c, LEV_E_PARSE, c->lineno, "",
-                         "unexpected byte 0x%02X", (unsigned char)ch);
-        if (st)
-            return st;
-    }
-}
-
-static ctx *ctx_new(const lev_vehicle *base, const char *file,
-                    lev_vehicle_derived *der, lev_error *err)
-{
-    ctx *c = calloc(1, sizeof *c);
-    if (!c)
-        return NULL;
-    c->file = file ? file : "";
-    c->err = err;
-    if (base) {
-        c->base = base;
-    } else {
-        lev_vehicle_default(&c->defbase);
-        c->base = &c->defbase;
-    }
-    memcpy(&c->work, c->base, sizeof c->work);
-    c->der = der;
-    return c;
-}
-
-/* ------------------------------------------------------------------ */
 /* Public entry points                                                  */
 /* ------------------------------------------------------------------ */
 
@@ -2363,7 +1119,7 @@ int lev_vehicle_parse(const char *text, const char *file, const char *dir,
     if (!c)
         return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
     c->dir = dir;
-    int st = parse_statements(c, text);
+    int st = vt_parse_statements(c, text);
     /* a vehicle file integrates at the step's mean speed unless it says
      * "end" or starts from a thesis preset, whose figures keep the end
      * speed point */
@@ -2476,11 +1232,11 @@ int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err)
     char *dot = strchr(name, '.');
     if (!dot) {
         for (int k = 0; k < K_COUNT; k++)
-            if (strcmp(KEYS[k].key, name) == 0)
+            if (strcmp(vt_keys[k].key, name) == 0)
                 return lev_fail(err, LEV_E_UNKNOWN, file, 0, name,
                                 "the key needs its section: did you mean "
                                 "%s.%s=...?",
-                                SECTION_NAMES[KEYS[k].sect], name);
+                                vt_section_names[vt_keys[k].sect], name);
         return lev_fail(err, LEV_E_PARSE, file, 0, name,
                         "expected section.key=value (e.g. "
                         "vehicle.mass_kg=900)");
@@ -2495,24 +1251,24 @@ int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err)
         return lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
     c->set_mode = 1;
     int st = LEV_OK;
-    int sect = find_section(name);
+    int sect = vt_find_section(name);
     int key = -1;
     if (sect < 0) {
-        st = unknown_section(c, 0, name);
-    } else if ((key = find_key(sect, keyname)) < 0) {
-        st = unknown_key(c, 0, sect, keyname);
+        st = vt_unknown_section(c, 0, name);
+    } else if ((key = vt_find_key(sect, keyname)) < 0) {
+        st = vt_unknown_key(c, 0, sect, keyname);
     } else {
         c->p = eq + 1;
         c->lineno = 0;
-        skip_blank(c);
+        vt_skip_blank(c);
         while (isspace((unsigned char)*c->p))
             c->p++;
         if (*c->p == '\0') {
             st = failk(c, LEV_E_PARSE, 0, key, "missing value after '='");
         } else {
-            st = read_value(c, key, 1);
+            st = vt_read_value(c, key, 1);
             if (!st)
-                st = apply(c, key, 0);
+                st = vt_apply(c, key, 0);
             if (!st) {
                 while (isspace((unsigned char)*c->p))
                     c->p++;
@@ -2530,267 +1286,3 @@ int lev_vehicle_set(lev_vehicle *v, const char *assignment, lev_error *err)
     free(c);
     return st;
 }
-
-/* ------------------------------------------------------------------ */
-/* Keys by name: numbers set and read without text, the key list        */
-/* ------------------------------------------------------------------ */
-
-/* "section.key" -> the key's index, or -1. */
-static int resolve_key(const char *name)
-{
-    const char *dot = strchr(name, '.');
-    if (!dot || dot == name)
-        return -1;
-    char sect[32];
-    size_t n = (size_t)(dot - name);
-    if (n >= sizeof sect)
-        return -1;
-    memcpy(sect, name, n);
-    sect[n] = '\0';
-    int s = find_section(sect);
-    return s < 0 ? -1 : find_key(s, dot + 1);
-}
-
-/* A number held in one field whose setting derives nothing else: setting
- * it is the range check, the store and the checks of the whole vehicle.
- * The motor ratings and loss coefficients rebuild the motor's curve and
- * map, a CVT's ratio range its map: those go through lev_vehicle_set. */
-static int direct_key(int k)
-{
-    const key_spec *s = &KEYS[k];
-    if (s->type != T_NUM && s->type != T_INT)
-        return 0;
-    if (s->act != A_FIELD && s->act != A_ABC && s->act != A_INT)
-        return 0;
-    switch (k) {
-    case K_M_PEAK_P: case K_M_PEAK_T: case K_M_MAX_RPM: case K_M_MAX_RADPS:
-    case K_M_LOSS_CU: case K_M_LOSS_T: case K_M_LOSS_FE: case K_M_LOSS_W:
-    case K_M_LOSS_0: case K_GB_RMIN: case K_GB_RMAX:
-        return 0;
-    default:
-        return 1;
-    }
-}
-
-static int set_by_text(lev_vehicle *v, const char *key, double x,
-                       lev_error *err)
-{
-    char text[200];
-    snprintf(text, sizeof text, "%.160s=%.17g", key, x);
-    return lev_vehicle_set(v, text, err);
-}
-
-int lev_vehicle_set_number(lev_vehicle *v, const char *key, double x,
-                           lev_error *err)
-{
-    if (!v || !key)
-        return lev_fail(err, LEV_E_INVALID, "--set", 0, "",
-                        "lev_vehicle_set_number: no vehicle or no key");
-    if (!isfinite(x))
-        return lev_fail(err, LEV_E_INVALID, "--set", 0, key,
-                        "value %g is not a finite number", x);
-    int k = resolve_key(key);
-    if (k < 0 || !direct_key(k))
-        return set_by_text(v, key, x, err);
-    const key_spec *s = &KEYS[k];
-    if (!in_range(s, x) || (s->type == T_INT && x != floor(x)))
-        return set_by_text(v, key, x, err); /* its message */
-    char *field = (char *)v + s->off;
-    double old_d = 0.0;
-    int old_i = 0, old_abc = v->road_load_abc;
-    if (s->act == A_INT) {
-        int iv = (int)x;
-        memcpy(&old_i, field, sizeof old_i);
-        memcpy(field, &iv, sizeof iv);
-    } else {
-        double d = convert(s->conv, x);
-        memcpy(&old_d, field, sizeof old_d);
-        memcpy(field, &d, sizeof d);
-        if (s->act == A_ABC)
-            v->road_load_abc = 1;
-    }
-    /* the cross checks of the file for one key given (cross_checks) */
-    int ok = 1;
-    if (k == K_M_RATED_P && v->motor_rated_power_W > v->motor_peak_power_W)
-        ok = 0;
-    if ((k == K_SOC_MIN || k == K_SOC_MAX) && !(v->soc_min < v->soc_max))
-        ok = 0;
-    if (ok && lev_vehicle_check(v, "--set", NULL) == LEV_OK)
-        return LEV_OK;
-    if (s->act == A_INT)
-        memcpy(field, &old_i, sizeof old_i);
-    else
-        memcpy(field, &old_d, sizeof old_d);
-    v->road_load_abc = old_abc;
-    return set_by_text(v, key, x, err); /* its message */
-}
-
-static double unconvert(int conv, double x)
-{
-    switch (conv) {
-    case C_KMH: return x * KMH_PER_MPS;
-    case C_RPM: return x / RPM_TO_RADPS;
-    case C_PCT: return 100.0 * tan(x);
-    case C_DEG: return x / DEG_TO_RAD;
-    case C_PER_KMH: return x / KMH_PER_MPS;
-    case C_PER_KMH2: return x / (KMH_PER_MPS * KMH_PER_MPS);
-    default: return x;
-    }
-}
-
-int lev_vehicle_get(const lev_vehicle *v, const char *key, double *x,
-                    lev_error *err)
-{
-    if (!v || !key || !x)
-        return lev_fail(err, LEV_E_INVALID, "", 0, "",
-                        "lev_vehicle_get: no vehicle, key or value");
-    *x = NAN;
-    int k = resolve_key(key);
-    if (k < 0) {
-        if (strlen(key) >= 120)
-            return lev_fail(err, LEV_E_UNKNOWN, "", 0, key,
-                            "unknown key '%.60s...': no key is that long", key);
-        for (const char *q = key; *q; q++)
-            if (isspace((unsigned char)*q) || *q == '=')
-                return lev_fail(err, LEV_E_UNKNOWN, "", 0, key,
-                                "unknown key '%.200s' (a key is section.key, "
-                                "without spaces or '=')", key);
-        /* the message of --set: the unknown section or key, the nearest */
-        lev_vehicle *tmp = malloc(sizeof *tmp);
-        if (!tmp)
-            return lev_fail(err, LEV_E_NOMEM, "", 0, key, "out of memory");
-        *tmp = *v;
-        char text[512];
-        snprintf(text, sizeof text, "%.400s=0", key);
-        lev_error e;
-        lev_error_clear(&e);
-        int st = lev_vehicle_set(tmp, text, &e);
-        free(tmp);
-        if (st == LEV_OK || st == LEV_E_INVALID)
-            st = LEV_E_UNKNOWN; /* (not a key of the table either way) */
-        /* "--set: KEY: text" -> "KEY: text" */
-        const char *m = e.message;
-        if (strncmp(m, "--set: ", 7) == 0)
-            m += 7;
-        size_t kl = strlen(key);
-        if (strncmp(m, key, kl) == 0 && m[kl] == ':' && m[kl + 1] == ' ')
-            m += kl + 2;
-        return lev_fail(err, st, "", 0, key, "%s", *m ? m : "unknown key");
-    }
-    const key_spec *s = &KEYS[k];
-    if (s->act == A_LOCAL)
-        return lev_fail(err, LEV_E_INVALID, "", 0, key,
-                        "is an input from which the vehicle derives a value "
-                        "(see docs/vehicle-file.md), not a value it holds");
-    if (s->act != A_FIELD && s->act != A_ABC && s->act != A_INT)
-        return lev_fail(err, LEV_E_INVALID, "", 0, key,
-                        "is %s, not a number: lev_vehicle_format writes it",
-                        s->type == T_STR ? "a string" : "a table");
-    const char *field = (const char *)v + s->off;
-    if (s->act == A_INT) {
-        int iv;
-        memcpy(&iv, field, sizeof iv);
-        *x = iv;
-    } else {
-        double d;
-        memcpy(&d, field, sizeof d);
-        *x = unconvert(s->conv, d);
-    }
-    return LEV_OK;
-}
-
-int lev_vehicle_key_count(void)
-{
-    return K_COUNT;
-}
-
-/* The unit of a key from its name's suffix (docs/vehicle-file.md: the unit
- * is in every name). */
-static void key_unit(const char *key, char *out, size_t size)
-{
-    static const char *const SUFFIX[][2] = {
-        {"_J_per_kgK", "J/(kg K)"}, {"_W_per_K", "W/K"},
-        {"_N_per_kmh2", "N/(km/h)^2"}, {"_N_per_kmh", "N/(km/h)"},
-        {"_Ns2pm2", "N s^2/m^2"}, {"_Nspm", "N s/m"}, {"_kgpm3", "kg/m^3"},
-        {"_kgm2", "kg m^2"}, {"_mps2", "m/s^2"}, {"_radps", "rad/s"},
-        {"_mps", "m/s"}, {"_kmh", "km/h"}, {"_rpm", "rpm"}, {"_Nm", "N m"},
-        {"_m2", "m^2"}, {"_mm", "mm"}, {"_kg", "kg"}, {"_Ah", "Ah"},
-        {"_Pa", "Pa"}, {"_pct", "%"}, {"_deg", "deg"}, {"_rad", "rad"},
-        {"_ohm", "ohm"}, {"_hours", "h"}, {"_W", "W"}, {"_V", "V"},
-        {"_A", "A"}, {"_C", "degC"}, {"_K", "K"}, {"_N", "N"}, {"_s", "s"},
-        {"_m", "m"}};
-    size_t n = strlen(key), best = 0;
-    const char *unit = "";
-    for (size_t i = 0; i < sizeof SUFFIX / sizeof *SUFFIX; i++) {
-        size_t m = strlen(SUFFIX[i][0]);
-        if (m <= n && m > best && strcmp(key + n - m, SUFFIX[i][0]) == 0) {
-            best = m;
-            unit = SUFFIX[i][1];
-        }
-    }
-    snprintf(out, size, "%s", unit);
-}
-
-int lev_vehicle_key(int index, lev_key_info *info)
-{
-    if (!info || index < 0 || index >= K_COUNT)
-        return LEV_E_INVALID;
-    const key_spec *s = &KEYS[index];
-    memset(info, 0, sizeof *info);
-    snprintf(info->name, sizeof info->name, "%s.%s", SECTION_NAMES[s->sect],
-             s->key);
-    info->kind = s->type == T_NUM    ? LEV_KEY_NUMBER
-                 : s->type == T_INT  ? LEV_KEY_INTEGER
-                 : s->type == T_STR  ? LEV_KEY_STRING
-                 : s->type == T_ARR1 ? LEV_KEY_TABLE
-                                     : LEV_KEY_MAP;
-    if (s->act == A_FIELD || s->act == A_ABC || s->act == A_INT)
-        info->flags |= LEV_KEY_VALUE;
-    if (s->act == A_LOCAL)
-        info->flags |= LEV_KEY_INPUT;
-    if (s->flags & R_AXIS)
-        info->flags |= LEV_KEY_AXIS;
-    key_unit(s->key, info->unit, sizeof info->unit);
-    if (s->type == T_STR)
-        snprintf(info->range, sizeof info->range, "a string");
-    else
-        range_text(s, info->range, sizeof info->range);
-    info->lo = (s->flags & R_LO) ? s->lo : -INFINITY;
-    info->hi = (s->flags & R_HI) ? s->hi : INFINITY;
-    info->lo_open = !(s->flags & R_LO) || (s->flags & R_LO_OPEN);
-    info->hi_open = !(s->flags & R_HI) || (s->flags & R_HI_OPEN);
-    return LEV_OK;
-}
-
-/* lev_vehicle_check's pass over the key table: every number the vehicle
- * holds within the range its key has in the file. */
-int lev_vehicle_check_keys(const lev_vehicle *v, const char *file,
-                           lev_error *err)
-{
-    for (int k = 0; k < K_COUNT; k++) {
-        const key_spec *s = &KEYS[k];
-        if (s->conv != C_NONE ||
-            (s->act != A_FIELD && s->act != A_ABC && s->act != A_INT))
-            continue;
-        if (s->act == A_ABC && !v->road_load_abc)
-            continue;
-        double x;
-        const char *field = (const char *)v + s->off;
-        if (s->act == A_INT) {
-            int iv;
-            memcpy(&iv, field, sizeof iv);
-            x = iv;
-        } else {
-            memcpy(&x, field, sizeof x);
-        }
-        if (!isfinite(x) || !in_range(s, x)) {
-            char range[64], name[64];
-            range_text(s, range, sizeof range);
-            snprintf(name, sizeof name, "%s.%s", SECTION_NAMES[s->sect], s->key);
-            return lev_fail(err, LEV_E_INVALID, file ? file : "", 0, name,
-                            "must be %s, is %.17g", range, x);
-        }
-    }
-    return LEV_OK;
-}
-

@@ -1,5 +1,6 @@
-/* Text helpers shared by the vehicle-file reader (vehicle_file.c), its
- * writer (vehicle_write.c) and the 2-D map CSV (map_csv.c).  Internal. */
+/* Text helpers shared by the vehicle-file reader (vehicle_file.c,
+ * vehicle_toml.c), its writer (vehicle_write.c) and the 2-D map CSV
+ * (map_csv.c).  Internal. */
 #ifndef LEVSIM_VEHICLE_TEXT_H
 #define LEVSIM_VEHICLE_TEXT_H
 
