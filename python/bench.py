@@ -97,12 +97,13 @@ def overhead():
     print("  the same + lev_summary_values, buffers ready       %8.1f us" % (1e6 * t_crv))
     print("  the same + lev_summary_values, a new step buffer   %8.1f us" % (1e6 * t_cfv))
     print("  the same + lev_summary_values, no steps            %8.1f us" % (1e6 * t_cnv))
-    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %% on the C calls it makes,"
-          " with the step buffer ready)" % (1e6 * t_obj, 100 * (t_obj / t_crv - 1)))
+    print("  levsim.run(Vehicle, Cycle)                         %8.1f us  (+%.1f %% on the C calls it makes"
+          " with a new zeroed step buffer, +%.1f %% on a buffer ready)"
+          % (1e6 * t_obj, 100 * (t_obj / t_cfv - 1), 100 * (t_obj / t_crv - 1)))
     print("  levsim.run(Vehicle, Cycle, steps=False)            %8.1f us  (+%.1f %% on the C calls it makes)"
           % (1e6 * t_obj_nosteps, 100 * (t_obj_nosteps / t_cnv - 1)))
     print("  levsim.run('twizy', 'WMTC_PART1')                  %8.1f us  (+%.1f %% on the C calls it makes)"
-          % (1e6 * t_names, 100 * (t_names / t_crv - 1)))
+          % (1e6 * t_names, 100 * (t_names / t_cfv - 1)))
 
 
 def fleet(dt=1.0):

@@ -25,6 +25,13 @@ int lev_fail(lev_error *err, int status, const char *file, int line,
  * range).  The value is strtod's, bit for bit (format.c). */
 int lev_scan_double(const char *s, size_t len, double *x);
 
+/* The SOC at which OCV(soc) - i R(soc) = u (terminal voltage with current
+ * i, discharge > 0), by bisection (validate.c).  When u lies beyond what
+ * the OCV table gives, -1 (below) or +1 (above) in *outside and the SOC is
+ * 0 or 1; the table's ends at i in *u_lo, *u_hi. */
+double lev_soc_from_voltage(const lev_vehicle *veh, double u, double i,
+                            int *outside, double *u_lo, double *u_hi);
+
 /* Reads a whole file into a NUL-terminated malloc'd buffer. */
 int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
 

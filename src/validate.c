@@ -223,12 +223,8 @@ void lev_validate_options_default(lev_validate_options *o)
     o->run.stop_on_depletion = 0;
 }
 
-/* The SOC at which OCV(soc) - i R(soc) = u (terminal voltage with current
- * i, discharge > 0), by bisection; clamped to [0, 1]. */
-/* The SOC whose terminal voltage at current i is u; -1 (below) or +1
- * (above) in *outside, and the table's ends at i in *u_lo, *u_hi, when u
- * lies beyond what the OCV table gives (the SOC is then 0 or 1). */
-static double soc_from_voltage(const lev_vehicle *veh, double u, double i,
+/* (internal.h) */
+double lev_soc_from_voltage(const lev_vehicle *veh, double u, double i,
                                int *outside, double *u_lo, double *u_hi)
 {
     double lo = 0.0, hi = 1.0;
@@ -472,7 +468,7 @@ static int validate_with(const lev_model *m, const lev_trip *t,
     {
         int outside;
         double i0 = t->current_A ? t->current_A[0] : 0.0, u_lo, u_hi;
-        soc0 = soc_from_voltage(&m->veh, t->voltage_V[0], i0, &outside, &u_lo,
+        soc0 = lev_soc_from_voltage(&m->veh, t->voltage_V[0], i0, &outside, &u_lo,
                                 &u_hi);
         if (outside)
             return lev_fail(err, LEV_E_INVALID, file, t->line ? t->line[0] : 0,

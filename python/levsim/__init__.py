@@ -585,8 +585,8 @@ def run(vehicle="quadricycle", cycle="ECE15", soc0=1.0, set=None, dt=1.0,
     c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
     model = v._model()
     o = _options(soc0, stop_on_depletion, battery_temp0_C)
-    # every step lev_run returns is written whole; the rest is cut below
-    arr = np.empty(len(c), dtype=STEP_DTYPE) if steps else None
+    # zeroed: the padding between a step's fields is part of its bytes
+    arr = np.zeros(len(c), dtype=STEP_DTYPE) if steps else None
     sump, _keep, vals, valp, err = _scratch()
     st = lib.lev_run(ffi.cast("lev_model *", model), c._c, o,
                      ffi.cast("lev_step *", ffi.from_buffer(arr)) if steps else ffi.NULL,

@@ -1,0 +1,259 @@
+/* The on-board estimator (levsim/estimate.h) on trips whose truth is
+ * known: logs written by the model itself, once with the same vehicle (the
+ * estimator must learn nothing and predict exactly) and once with a car
+ * that draws 400 W more than the model knows (it must learn the load and
+ * beat the model alone); the energy to the floor against an independent
+ * integral of the OCV table; the SOC filter; refusals that leave the state
+ * as it was. */
+#include "check.h"
+#include "levsim/estimate.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* WLTC class 3b three times over: 5 400 s */
+static int long_cycle(lev_cycle *c)
+{
+    lev_cycle w;
+    lev_error err;
+    if (lev_cycle_builtin("WLTC_CLASS3B", 1.0, &w, &err))
+        return -1;
+    size_t n = 3 * w.n;
+    double *t = malloc(n * sizeof *t), *v = malloc(n * sizeof *v);
+    for (size_t i = 0; t && v && i < n; i++) {
+        t[i] = (double)i;
+        v[i] = w.speed_mps[i % w.n];
+    }
+    int rc = t && v ? lev_cycle_from_samples("wltc3", n, t, v, NULL, 1.0, c, &err) : -1;
+    free(t);
+    free(v);
+    lev_cycle_free(&w);
+    return rc;
+}
+
+/* A trip logged from a run of vehicle v on c from soc0: the cycle, and the
+ * run's current and voltage (and SOC when with_soc). */
+static int logged_trip(const lev_vehicle *v, const lev_cycle *c, double soc0,
+                       int with_vi, int with_soc, lev_trip *t)
+{
+    lev_model *m = malloc(sizeof *m);
+    lev_step *s = malloc(c->n * sizeof *s);
+    lev_error err;
+    lev_run_options o;
+    lev_run_options_default(&o);
+    o.soc0 = soc0;
+    lev_summary sum;
+    int rc = m && s ? lev_model_init(m, v, &err) : -1;
+    if (!rc)
+        rc = lev_run(m, c, &o, s, &sum, &err);
+    memset(t, 0, sizeof *t);
+    snprintf(t->name, sizeof t->name, "synthetic");
+    double *time = malloc(c->n * sizeof *time);
+    for (size_t i = 0; time && i < c->n; i++)
+        time[i] = (double)i;
+    if (!rc)
+        rc = time ? lev_cycle_from_samples("trip", c->n, time, c->speed_mps, NULL,
+                                           1.0, &t->cycle, &err)
+                  : -1;
+    free(time);
+    if (!rc && with_vi) {
+        t->current_A = malloc(c->n * sizeof *t->current_A);
+        t->voltage_V = malloc(c->n * sizeof *t->voltage_V);
+        for (size_t i = 0; i < c->n; i++) {
+            t->current_A[i] = s[i].current_A;
+            t->voltage_V[i] = s[i].voltage_V;
+        }
+    }
+    if (!rc && with_soc) {
+        t->soc = malloc(c->n * sizeof *t->soc);
+        for (size_t i = 0; i < c->n; i++)
+            t->soc[i] = i ? s[i].soc : soc0;
+    }
+    free(m);
+    free(s);
+    return rc;
+}
+
+static void same_car(const lev_vehicle *v, const lev_model *m, const lev_cycle *c)
+{
+    lev_trip t;
+    CHECK(logged_trip(v, c, 0.9, 1, 0, &t) == LEV_OK);
+    double fr[3] = {0.25, 0.5, 0.75};
+    lev_estimate_point p[3];
+    lev_estimate *series = malloc(c->n * sizeof *series);
+    double *rest = malloc(c->n * sizeof *rest);
+    lev_error err;
+    int rc = lev_estimate_trip(m, &t, NULL, fr, 3, p, series, rest, &err);
+    CHECK_(rc == LEV_OK, "%s", err.message);
+    if (!rc) {
+        for (int k = 0; k < 3; k++) {
+            /* the model is the car: the prediction is the truth, to the
+             * step's rounding of the SOC read from the first voltage */
+            CHECK_(fabs(p[k].error_pct) < 0.5, "at %g: %.3f %%", fr[k], p[k].error_pct);
+            CHECK(p[k].inside && p[k].converged);
+        }
+        const lev_estimate *e = &series[c->n - 1];
+        CHECK_NEAR(e->scale, 1.0, 0.01);
+        CHECK_NEAR(e->load_W, 0.0, 20.0);
+        CHECK(e->energy_source == 2);
+        /* the energy used is the log's V*I, summed as the log is */
+        double used = 0.0;
+        for (size_t i = 1; i < c->n; i++)
+            used += t.voltage_V[i] * t.current_A[i] * 1.0;
+        CHECK_REL(e->e_used_J, used, 1e-9);
+        CHECK_NEAR(rest[0], used, 1e-6 * used);
+        CHECK(rest[c->n - 1] == 0.0);
+        /* the SOC tracked to a few tenths of a point from a SOC read off
+         * the first voltage */
+        CHECK_NEAR(e->soc, 0.9 - (used / 3600.0) / (v->capacity_Ah *
+                                                     lev_table1_eval(&v->battery_ocv, 0.7, NULL)),
+                   0.02);
+    }
+    free(series);
+    free(rest);
+    lev_trip_free(&t);
+}
+
+static void extra_load(const lev_vehicle *v, const lev_model *m, const lev_cycle *c)
+{
+    lev_vehicle truth = *v;
+    truth.aux_power_W += 400.0; /* what the car draws that the model lacks */
+    lev_trip t;
+    CHECK(logged_trip(&truth, c, 0.9, 1, 0, &t) == LEV_OK);
+    double fr[1] = {0.5};
+    lev_estimate_point pa, pm;
+    lev_estimate *series = malloc(c->n * sizeof *series);
+    lev_estimator_options on, off;
+    lev_estimator_options_default(&on);
+    off = on;
+    off.adapt = 0;
+    lev_error err;
+    CHECK(lev_estimate_trip(m, &t, &on, fr, 1, &pa, series, NULL, &err) == LEV_OK);
+    CHECK(lev_estimate_trip(m, &t, &off, fr, 1, &pm, NULL, NULL, &err) == LEV_OK);
+    /* the model alone misses the load over the rest: 400 W for 2 700 s */
+    CHECK_(pm.error_pct < -4.0, "model alone %.2f %%", pm.error_pct);
+    CHECK_(fabs(pa.error_pct) < 0.5 * fabs(pm.error_pct),
+           "adapted %.2f %%, model alone %.2f %%", pa.error_pct, pm.error_pct);
+    CHECK(pa.inside);
+    /* what it learns is mostly a load (a scale can imitate part of it on
+     * steady driving; the prior, 100 W at 1 sd, holds it back at first) */
+    const lev_estimate *e = &series[c->n / 2], *z = &series[c->n - 1];
+    CHECK_(e->load_W > 100.0 && e->load_W < 450.0, "load %.1f W", e->load_W);
+    CHECK_(z->load_W > 150.0 && z->load_W < 450.0, "load %.1f W at the end", z->load_W);
+    CHECK_NEAR(e->scale, 1.0, 0.1);
+    CHECK_NEAR(z->scale, 1.0, 0.1);
+    free(series);
+    lev_trip_free(&t);
+}
+
+/* e_available against an independent integral: the trapezoid rule on the
+ * OCV table at 10^5 points, times the capacity, from the floor to the SOC;
+ * with the BMS's SOC only, chemical energy. */
+static void available(const lev_vehicle *v, const lev_model *m, const lev_cycle *c)
+{
+    lev_trip t;
+    CHECK(logged_trip(v, c, 0.8, 0, 1, &t) == LEV_OK);
+    size_t n = c->n;
+    lev_estimate *series = malloc(n * sizeof *series);
+    double fr[1] = {0.5};
+    lev_estimate_point p;
+    lev_error err;
+    int rc = lev_estimate_trip(m, &t, NULL, fr, 1, &p, series, NULL, &err);
+    CHECK_(rc == LEV_OK, "%s", err.message);
+    if (!rc) {
+        const lev_estimate *e = &series[n - 1];
+        CHECK(e->energy_source == 1);
+        double lo = v->soc_min, hi = e->soc, sum = 0.0;
+        const int K = 100000;
+        for (int k = 0; k < K; k++) {
+            double a = lo + (hi - lo) * k / K, b = lo + (hi - lo) * (k + 1) / K;
+            sum += 0.5 * (lev_table1_eval(&v->battery_ocv, a, NULL) +
+                          lev_table1_eval(&v->battery_ocv, b, NULL)) * (b - a);
+        }
+        CHECK_REL(e->e_available_J, sum * v->capacity_Ah * 3600.0, 1e-6);
+        /* the SOC follows the BMS's to its resolution */
+        CHECK_NEAR(e->soc, t.soc[n - 1], 0.005);
+        /* and the rest, judged in the same (chemical) energy, is right */
+        CHECK_(fabs(p.error_pct) < 1.0, "%.3f %%", p.error_pct);
+    }
+    free(series);
+    lev_trip_free(&t);
+}
+
+static void refusals(const lev_model *m)
+{
+    size_t size = lev_estimator_size();
+    lev_estimator *e = malloc(size);
+    lev_error err;
+    CHECK(lev_estimator_init(e, size - 1, m, NULL, 0.9, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "lev_estimator_size") != NULL);
+    lev_estimator_options o;
+    lev_estimator_options_default(&o);
+    o.forgetting = 0.0;
+    CHECK(lev_estimator_init(e, size, m, &o, 0.9, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "forgetting") != NULL);
+    CHECK(lev_estimator_init(e, size, m, NULL, 1.5, &err) == LEV_E_INVALID);
+    CHECK(lev_estimator_init(e, size, m, NULL, 0.9, &err) == LEV_OK);
+    lev_est_sample s;
+    lev_est_sample_init(&s, 1.0, 10.0);
+    s.current_A = 20.0;
+    s.voltage_V = 380.0;
+    for (int i = 0; i < 300; i++)
+        CHECK(lev_estimator_update(e, &s, &err) == LEV_OK);
+    lev_estimate before, after;
+    lev_estimator_query(e, NULL, &before);
+    CHECK(isnan(before.route_left_m) && isnan(before.e_route_J[1]));
+    CHECK(before.windows == 2 && !before.converged);
+    unsigned char *copy = malloc(size);
+    memcpy(copy, e, size);
+    s.current_A = NAN; /* not measured: fine */
+    s.voltage_V = INFINITY;
+    CHECK(lev_estimator_update(e, &s, &err) == LEV_E_INVALID);
+    s.voltage_V = 380.0;
+    s.dt_s = 0.0;
+    CHECK(lev_estimator_update(e, &s, &err) == LEV_E_INVALID);
+    s.dt_s = 1.0;
+    s.soc = 1.2;
+    CHECK(lev_estimator_update(e, &s, &err) == LEV_E_INVALID);
+    CHECK(memcmp(copy, e, size) == 0); /* a refused sample changes nothing */
+    lev_estimator_query(e, NULL, &after);
+    CHECK(memcmp(&before, &after, sizeof before) == 0);
+    free(copy);
+    free(e);
+
+    /* a trip with nothing to judge against */
+    lev_trip t;
+    memset(&t, 0, sizeof t);
+    lev_cycle_builtin("ECE15", 1.0, &t.cycle, &err);
+    double fr[2] = {0.5, 0.25};
+    lev_estimate_point p[2];
+    CHECK(lev_estimate_trip(m, &t, NULL, fr, 1, p, NULL, NULL, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "nothing to judge") != NULL);
+    t.soc = calloc(t.cycle.n, sizeof *t.soc);
+    for (size_t i = 0; i < t.cycle.n; i++)
+        t.soc[i] = 0.9;
+    CHECK(lev_estimate_trip(m, &t, NULL, fr, 2, p, NULL, NULL, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "must increase") != NULL);
+    lev_trip_free(&t);
+}
+
+int main(void)
+{
+    lev_vehicle v;
+    lev_error err;
+    lev_vehicle_preset("changchun", &v, &err);
+    lev_model *m = malloc(sizeof *m);
+    lev_cycle c;
+    if (!m || lev_model_init(m, &v, &err) || long_cycle(&c)) {
+        fprintf(stderr, "setup failed\n");
+        return 1;
+    }
+    same_car(&v, m, &c);
+    extra_load(&v, m, &c);
+    available(&v, m, &c);
+    refusals(m);
+    lev_cycle_free(&c);
+    free(m);
+    return CHECK_DONE();
+}
