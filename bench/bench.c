@@ -10,6 +10,7 @@
  * Usage: levsim-bench [seconds-per-figure] */
 #define _POSIX_C_SOURCE 199309L
 #include "levsim/levsim.h"
+#include "levsim/estimate.h"
 #include "levsim/log.h"
 #include "levsim/procedure.h"
 
@@ -116,6 +117,32 @@ int main(int argc, char **argv)
         printf("range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
                name, r.cycles, r.steps, 1e3 * best, 1e9 * best / (double)r.steps);
         lev_cycle_free(&c);
+    }
+    /* the on-board estimator: one update per sample (a model step, the SOC
+     * filter, the window), on a steady 50 km/h with a measured V*I */
+    {
+        lev_estimator *e = malloc(lev_estimator_size());
+        if (!e || lev_estimator_init(e, lev_estimator_size(), m, NULL, 0.9, &err))
+            return 1;
+        lev_est_sample smp;
+        lev_est_sample_init(&smp, 1.0, 13.9);
+        smp.current_A = 30.0;
+        smp.voltage_V = 60.0;
+        long k = 0;
+        double a = now_s(), b;
+        do {
+            for (int i = 0; i < 10000; i++) {
+                smp.speed_mps = 13.0 + 0.001 * (double)(i % 100);
+                lev_estimator_update(e, &smp, NULL);
+            }
+            k += 10000;
+            b = now_s() - a;
+        } while (b < min_s);
+        lev_estimate q;
+        lev_estimator_query(e, NULL, &q);
+        sink += q.soc;
+        printf("%-20s %7s %14.1f\n", "lev_estimator_update", "-", 1e9 * b / (double)k);
+        free(e);
     }
     /* the CSV readers: a 200 000-row 1 Hz trace in memory, as a cycle and
      * as a log (the text is built once; parsing and the cycle's checks and
