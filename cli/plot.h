@@ -282,6 +282,10 @@ int plot_check_sensitivity(const plot_input *in, char *why, size_t nwhy);
 void plot_draw_validation(plot_ctx *c, const plot_input *in);
 void plot_draw_sensitivity(plot_ctx *c, const plot_input *in);
 
+/* ---- the estimator replayed on a trip (plot_estimate.c) ---------------- */
+int plot_check_estimate(const plot_input *in, char *why, size_t nwhy);
+void plot_draw_estimate(plot_ctx *c, const plot_input *in);
+
 /* ---- the simulation behind the figures (plot_job.c) --------------------- */
 
 #define PLOT_FILTERS_MAX 16

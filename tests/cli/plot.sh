@@ -32,7 +32,7 @@ done
 listed=$(awk '/^kinds:/ { on = 1; next } /^options:/ { on = 0 } on && /^  [a-z]/ { print $1 }' "$TMP/help.txt" | sort | tr '\n' ' ')
 # the log figures are tested in plot_logs.sh, the validation ones in
 # plot_validate.sh
-LOG_KINDS="gps filter-ma-hampel filter-sg validation sensitivity"
+LOG_KINDS="gps filter-ma-hampel filter-sg validation sensitivity estimate"
 tested=$(for ks in $KINDS $LOG_KINDS; do echo "${ks%%:*}"; done | sort | tr '\n' ' ')
 check "help lists the tested kinds ($listed)" test "$listed" = "$tested"
 

@@ -115,4 +115,23 @@ expect 1 "draws at most 6 values of the first parameter (panels) and 4 of the se
 expect 1 "--param is for the sensitivity figure" -- \
   "$LEVSIM" plot validation --log "$T3" --param aux.power_W=1,2 --out "$TMP/x.png"
 expect 1 "unknown key" -- "$LEVSIM" plot sensitivity --log "$T3" --param aux.nope=1,2 --out "$TMP/x.png"
+
+# ---- the on-board estimate (levsim estimate, replayed) -----------------------
+for trip in twizy:$T3 changchun:$CC; do
+  veh=${trip%%:*} log=${trip#*:}
+  map=""; [ "$veh" = changchun ] && map="--mapping $LOGS/changchun.map"
+  expect 0 "wrote $TMP/est_$veh.png (png, 1200 x 1200 px)" -- \
+    "$LEVSIM" plot estimate --vehicle $veh --log "$log" $map --out "$TMP/est_$veh.png" --data "$TMP/est_$veh.csv"
+  check "estimate_$veh.png is a PNG of 1200x1200" png_ok "$TMP/est_$veh.png" 1200x1200
+  "$LEVSIM" estimate --quiet --vehicle $veh $map --out "$TMP/es_$veh.csv" "$log" >/dev/null
+  for s in e_route_p10_kWh e_route_p50_kWh e_route_p90_kWh e_rest_measured_kWh range_p50_km; do
+    check "estimate ($veh) draws levsim estimate's $s" same "$s" "$TMP/est_$veh.csv" "$TMP/es_$veh.csv" "$s" 1 time_s 1
+  done
+  check "estimate ($veh) draws levsim estimate's SOC" same soc_pct "$TMP/est_$veh.csv" "$TMP/es_$veh.csv" soc 100 time_s 1
+done
+check "the measured rest ends at 0" near "$(last e_rest_measured_kWh "$TMP/est_twizy.csv")" 0 1e-12
+check "no BMS SOC drawn for a log without one" test "$(rows soc_bms_pct "$TMP/est_changchun.csv")" -eq 0
+expect 2 "nothing to judge an estimate against" -- \
+  "$LEVSIM" plot estimate --log "$TMP/nosoc.csv" --out "$TMP/x.png"
+check "no figure left by the refusal" test ! -e "$TMP/x.png"
 finish

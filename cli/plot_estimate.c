@@ -1,0 +1,162 @@
+/* levsim plot estimate --log FILE: the on-board estimator replayed on a
+ * logged trip (lev_estimate_trip, as levsim estimate runs it): the energy
+ * of the rest of the trip predicted at every sample, with its 10-90 %
+ * band, beside the model alone and what the log measured over the rest;
+ * the SOC estimate against the BMS's; the range driving as so far with its
+ * band.  The data file carries every series, so that a test can compare
+ * it with levsim estimate --out. */
+#include "plot.h"
+
+#ifdef LEVSIM_HAVE_PLPLOT
+
+#include "levsim/estimate.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int plot_check_estimate(const plot_input *in, char *why, size_t n)
+{
+    if (!in->trip && in->trip_why) {
+        snprintf(why, n, "the trip could not be read: %s", in->trip_why);
+        return -1;
+    }
+    if (!in->trip) {
+        snprintf(why, n, "the figure replays a logged trip through the "
+                 "estimator: give --log FILE (and --mapping FILE when its "
+                 "columns do not have levsim's standard names)");
+        return -1;
+    }
+    if (!(in->trip->current_A && in->trip->voltage_V) && !in->trip->soc) {
+        snprintf(why, n, "the log %s has neither battery current and voltage "
+                 "nor a SOC: nothing to judge an estimate against (map them "
+                 "with --column current=COLUMN:A --column voltage=COLUMN:V, or "
+                 "--column soc=COLUMN:pct)", in->trip->file);
+        return -1;
+    }
+    return 0;
+}
+
+void plot_draw_estimate(plot_ctx *c, const plot_input *in)
+{
+    const lev_trip *tr = in->trip;
+    size_t n = tr->cycle.n;
+    lev_model *m = malloc(sizeof *m);
+    lev_estimate *on = malloc(n * sizeof *on), *off = malloc(n * sizeof *off);
+    double *rest = malloc(n * sizeof *rest);
+    double *t = malloc(n * sizeof *t), *y[12];
+    int ok = m && on && off && rest && t;
+    for (int k = 0; k < 12; k++) {
+        y[k] = malloc(n * sizeof *y[k]);
+        ok = ok && y[k];
+    }
+    lev_error err;
+    lev_estimator_options o_on, o_off;
+    lev_estimator_options_default(&o_on);
+    o_off = o_on;
+    o_off.adapt = 0;
+    double fr[1] = {0.5};
+    lev_estimate_point p_on, p_off;
+    if (!ok) {
+        plot_layout(c, 1, 0.0, "levsim: out of memory while drawing this figure");
+        goto done;
+    }
+    if (lev_model_init(m, in->veh, &err) ||
+        lev_estimate_trip(m, tr, &o_on, fr, 1, &p_on, on, rest, &err) ||
+        lev_estimate_trip(m, tr, &o_off, fr, 1, &p_off, off, NULL, &err)) {
+        char msg[1200];
+        snprintf(msg, sizeof msg, "levsim: the estimator could not replay the "
+                 "trip: %s", err.message);
+        plot_layout(c, 1, 0.0, msg);
+        goto done;
+    }
+    /* y: 0-3 rest measured, p10, p50, p90 (kWh); 4 model alone; 5 SOC
+     * estimate, 6 BMS SOC (%); 7-9 range p10, p50, p90; 10 trip left (km);
+     * 11 SOC band half-width */
+    double total_km = on[n - 1].distance_m / 1000.0;
+    for (size_t i = 0; i < n; i++) {
+        t[i] = on[i].time_s;
+        y[0][i] = rest[i] / 3.6e6;
+        for (int k = 0; k < 3; k++)
+            y[1 + k][i] = on[i].e_route_J[k] / 3.6e6;
+        y[4][i] = off[i].e_route_J[LEV_EST_P50] / 3.6e6;
+        y[5][i] = on[i].soc * 100.0;
+        y[6][i] = tr->soc ? tr->soc[i] * 100.0 : NAN;
+        for (int k = 0; k < 3; k++)
+            y[7 + k][i] = on[i].range_km[k];
+        y[10][i] = total_km - on[i].distance_m / 1000.0;
+        y[11][i] = on[i].soc_sd * 100.0;
+    }
+    char title[400], note[300];
+    snprintf(title, sizeof title, "%s on the logged trip %s: the on-board "
+             "estimate, replayed", in->veh->name, tr->name);
+    plot_layout(c, 3, 0.0, title);
+    double x0 = t[0], x1 = t[n - 1], y0, y1;
+    plot_nice_range(&x0, &x1);
+    plot_extent e;
+
+    plot_extent_init(&e);
+    for (int k = 0; k < 5; k++)
+        plot_extent_add(&e, y[k], n);
+    plot_extent_value(&e, 0.0);
+    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    plot_panel(c, 0, x0, x1, y0, y1, "time [s]", "rest of the trip [kWh]", 1);
+    plot_line(c, PLOT_S_REF, "e_rest_measured_kWh", "measured (the truth)", t, y[0], n);
+    plot_line(c, PLOT_S_A, "e_route_p50_kWh", "estimate, median", t, y[2], n);
+    plot_line(c, PLOT_S_D, "e_route_p10_kWh", "10 %, 90 %", t, y[1], n);
+    plot_line(c, PLOT_S_D, "e_route_p90_kWh", NULL, t, y[3], n);
+    plot_line(c, PLOT_S_B, "e_route_model_kWh", "model alone", t, y[4], n);
+    /* the curves fall from the top left: the note goes top right */
+    snprintf(note, sizeof note, "half-way: %+.1f %% adapted, %+.1f %% model alone",
+             p_on.error_pct, p_off.error_pct);
+    plot_note_box(c, 0.988, 0.88, 1.0, note);
+    snprintf(note, sizeof note, "the truth %s the 10-90 %% band there",
+             p_on.inside ? "inside" : "outside");
+    plot_note_box(c, 0.988, 0.74, 1.0, note);
+    plot_panel_finish(c);
+
+    plot_extent_init(&e);
+    plot_extent_add(&e, y[5], n);
+    if (tr->soc)
+        plot_extent_add(&e, y[6], n);
+    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    plot_panel(c, 1, x0, x1, y0, y1, "time [s]", "SOC [%]", 1);
+    if (tr->soc)
+        plot_line(c, PLOT_S_REF, "soc_bms_pct", "the BMS's", t, y[6], n);
+    plot_line(c, PLOT_S_A, "soc_pct", "estimate", t, y[5], n);
+    /* the SOC falls from the top left: the notes go bottom left */
+    plot_note_box(c, 0.012, 0.26, 0.0,
+                  tr->current_A && tr->voltage_V
+                      ? "measured current, corrected by the voltage"
+                      : "the model's SOC change, corrected by the BMS's");
+    snprintf(note, sizeof note, "learnt at the end: scale %.3f, load %+.0f W",
+             on[n - 1].scale, on[n - 1].load_W);
+    plot_note_box(c, 0.012, 0.12, 0.0, note);
+    plot_panel_finish(c);
+
+    plot_extent_init(&e);
+    for (int k = 7; k < 11; k++)
+        plot_extent_add(&e, y[k], n);
+    plot_extent_value(&e, 0.0);
+    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    plot_panel(c, 2, x0, x1, y0, y1, "time [s]", "range [km]", 1);
+    plot_line(c, PLOT_S_A, "range_p50_km", "to the SOC floor, driving as so far", t, y[8], n);
+    plot_line(c, PLOT_S_D, "range_p10_km", "10 %, 90 %", t, y[7], n);
+    plot_line(c, PLOT_S_D, "range_p90_km", NULL, t, y[9], n);
+    plot_line(c, PLOT_S_REF, "trip_left_km", "the trip still to drive", t, y[10], n);
+    plot_panel_finish(c);
+done:
+    free(m);
+    free(on);
+    free(off);
+    free(rest);
+    free(t);
+    for (int k = 0; k < 12; k++)
+        free(y[k]);
+}
+
+#else
+
+typedef int plot_estimate_unavailable_;
+
+#endif
