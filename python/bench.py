@@ -2,12 +2,13 @@
 
     python3 python/bench.py [overhead|fleet|all]
 
-overhead: WMTC part 1 (600 steps) run by lev_run through cffi with a model
-and cycle prepared once (the C library's own time) against levsim.run with
-a Vehicle and a Cycle prepared once, and against levsim.run by names
-(vehicle and cycle built on every call); best of 7 batches.
-fleet: the same 1000+ jobs serially in this process, then on a LocalCluster
-of 1 and 2 workers: jobs/s and simulated steps/s.
+overhead: WMTC part 1 (600 steps) run by lev_run and lev_summary_values
+through cffi with a model and cycle prepared once (the C library's own
+time) against levsim.run with a Vehicle and a Cycle prepared once, and
+against levsim.run by names; best of 15 interleaved batches.
+fleet: 1000 jobs (and 8000 and 4000 with more vehicle variants) serially in
+this process, then on a LocalCluster of 1 and 2 workers: jobs/s, simulated
+steps/s and the ratio of 2 workers over 1.
 """
 import os
 import sys
@@ -106,15 +107,17 @@ def overhead():
           % (1e6 * t_names, 100 * (t_names / t_cfv - 1)))
 
 
-def fleet(dt=1.0):
+def fleet(dt=1.0, mult=1):
     import levsim.fleet as F
     from dask.distributed import Client, LocalCluster
     cycles = ["ECE15", "EUDC", "UDDS", "WMTC_PART1", "HWFET", "ARTEMIS_URBAN",
               "NEDC", "WLTC_CLASS1"]
-    jobs = [{"vehicle": v, "cycle": c, "dt": dt, "set.aux.power_W": a,
+    # mult > 1: as many more variants (the aux power 1 W apart), each a
+    # vehicle of its own
+    jobs = [{"vehicle": v, "cycle": c, "dt": dt, "set.aux.power_W": a + m,
              "set.vehicle.rolling_coef": k}
-            for v in levsim.presets() for c in cycles for a in (0, 100, 200, 300, 400)
-            for k in (0.005, 0.008, 0.011, 0.014, 0.017)]
+            for m in range(mult) for v in levsim.presets() for c in cycles
+            for a in (0, 100, 200, 300, 400) for k in (0.005, 0.008, 0.011, 0.014, 0.017)]
     t = time.perf_counter()
     ref = F.serial(jobs)
     t_serial = time.perf_counter() - t
@@ -122,6 +125,7 @@ def fleet(dt=1.0):
     print("%d jobs at a %g s step, %d simulated steps" % (len(jobs), dt, steps))
     print("  serial, this process      %7.2f s  %8.0f jobs/s  %6.2f M steps/s"
           % (t_serial, len(jobs) / t_serial, steps / t_serial / 1e6))
+    t_w = {}
     for nw in (1, 2):
         lc = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
                           dashboard_address=None)
@@ -134,10 +138,12 @@ def fleet(dt=1.0):
             ts.append(time.perf_counter() - t)
         assert got == ref
         tb = min(ts)
+        t_w[nw] = tb
         print("  Dask, %d worker%s          %7.2f s  %8.0f jobs/s  %6.2f M steps/s"
               % (nw, " " if nw == 1 else "s", tb, len(jobs) / tb, steps / tb / 1e6))
         cl.close()
         lc.close()
+    print("  2 workers over 1: %.2fx" % (t_w[1] / t_w[2]))
 
 
 if __name__ == "__main__":
@@ -147,3 +153,5 @@ if __name__ == "__main__":
     if what in ("fleet", "all"):
         fleet(1.0)
         fleet(0.1)
+        fleet(1.0, mult=8)
+        fleet(0.1, mult=4)

@@ -177,8 +177,11 @@ def run_job(job, row=1):
 
 
 def run_batch(batch):
-    """[(row, job), ...] -> [result row, ...]: the unit a Dask task runs."""
-    return [run_job(job, row) for row, job in batch]
+    """[(row, job), ...] -> [result row, ...]: the unit a Dask task runs.
+    Each row travels back as a tuple in COLUMNS' order (a dict would carry
+    every key's name with every row)."""
+    return [tuple(r[c] for c in COLUMNS) for r in
+            (run_job(job, row) for row, job in batch)]
 
 
 def read_manifest(path):
@@ -240,7 +243,7 @@ class Fleet:
     def result(self):
         try:
             batches = self.client.gather(self.futures)
-            rows = [row for b in batches for row in b]
+            rows = [dict(zip(COLUMNS, row)) for b in batches for row in b]
         finally:
             if self._own is not None:
                 self.client.close()
