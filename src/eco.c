@@ -1,0 +1,639 @@
+/* Eco-driving by dynamic programming on a distance grid (levsim/eco.h,
+ * docs/eco.md). */
+#include "internal.h"
+#include "levsim/batch.h"
+#include "levsim/eco.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MOVING_MPS 0.01 /* slower is standing */
+
+void lev_eco_options_default(lev_eco_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->time_budget = 1.05;
+    o->stop_min_s = 2.0;
+    o->ds_m = 10.0;
+    o->dv_mps = 0.25;
+    o->accel_max_mps2 = 1.2;
+    o->decel_max_mps2 = 1.2;
+    o->soc0 = 1.0;
+}
+
+int lev_eco_options_check(const lev_eco_options *o, lev_error *err)
+{
+    if (!o)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "no options");
+    if (!(o->time_budget >= 1.0 && o->time_budget <= 10.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "time_budget",
+                        "the time budget is the eco profile's time over the "
+                        "original's: from 1 to 10, is %g (below 1 the "
+                        "profile would have to drive faster than the original)",
+                        o->time_budget);
+    if (!(o->ds_m >= 0.5 && o->ds_m <= 1000.0) ||
+        !(o->dv_mps >= 0.01 && o->dv_mps <= 5.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "grid",
+                        "the distance grid must be from 0.5 to 1000 m and the "
+                        "speed grid from 0.01 to 5 m/s");
+    if (!(o->accel_max_mps2 > 0.0 && o->accel_max_mps2 <= 10.0 &&
+          o->decel_max_mps2 > 0.0 && o->decel_max_mps2 <= 10.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "comfort",
+                        "the acceleration limits must be above 0 and at most 10 "
+                        "m/s2");
+    if (!(o->stop_min_s >= 0.0 && o->stop_min_s <= 3600.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "stop_min_s",
+                        "the shortest stop kept must be from 0 to 3600 s");
+    return LEV_OK;
+}
+
+void lev_eco_free(lev_eco_result *r)
+{
+    if (r)
+        lev_cycle_free(&r->eco);
+}
+
+/* One part of the cycle between stops: samples a .. b (speeds at a and b
+ * are its boundary speeds), and its grid. */
+typedef struct part {
+    size_t a, b;
+    double dist, t_orig, v_start, v_end, v_top;
+    int nsteps;      /* distance intervals                               */
+    double h;        /* their length                                     */
+    int K;           /* speeds 0 .. K * dv                               */
+    int k_start, k_end;
+    /* transitions: for speed i at distance point s, j from jlo to jhi;
+     * energy and time of each (one table for the part when it has no
+     * grade, else one per point) */
+    int per_point;
+    int *jlo, *jhi;  /* (K + 1) [* nsteps when per_point]                */
+    size_t *off;     /* offset of (s, i)'s first transition              */
+    double *e, *t;
+    unsigned short *choice; /* nsteps * (K + 1)                         */
+    double e_dp, t_dp;
+    double dv;       /* speed grid: dv_mps or a little less            */
+    int kept;        /* 1: the original's own profile (no path on the
+                        grids joins its ends, or none within its time)   */
+    double soc;      /* the original run's SOC half-way through the part:
+                        the battery the transitions are costed with (its
+                        charge limits change with it)                    */
+} part;
+
+typedef struct eco_ctx {
+    const lev_model *m;
+    const lev_cycle *c;
+    const lev_eco_options *o;
+    double acc, dec;
+    double *cum;     /* the original's distance at each sample           */
+    double *v;       /* the speed the vehicle reaches on the original     */
+} eco_ctx;
+
+/* The battery energy of going from vi to vj over h at constant
+ * acceleration on grade g, and its time; 0 when the vehicle cannot. */
+static int transition(const eco_ctx *x, double soc, double vi, double vj,
+                      double h, double g, double *e, double *t)
+{
+    if (vi + vj <= 0.0)
+        return 0;
+    double dt = 2.0 * h / (vi + vj);
+    double a = (vj - vi) / dt;
+    if (a > x->acc * (1.0 + 1e-9) || a < -x->dec * (1.0 + 1e-9))
+        return 0;
+    lev_state st;
+    lev_state_init(x->m, &st, soc);
+    st.speed_mps = vi;
+    st.started = 1;
+    lev_step out;
+    int rc = lev_step_advance_env(x->m, &st, vj, g, x->m->veh.ambient_C, NAN,
+                                  dt, &out);
+    if (rc == LEV_E_INVALID || (out.flags & LEV_F_TRACE_MISS))
+        return 0;
+    *e = out.p_battery_W * dt;
+    *t = dt;
+    return 1;
+}
+
+/* The original's grade at distance s from the part's start. */
+static double grade_at(const eco_ctx *x, const part *p, double s)
+{
+    const lev_cycle *c = x->c;
+    if (!c->grade_rad)
+        return x->m->veh.grade_rad;
+    double target = x->cum[p->a] + s;
+    size_t lo = p->a, hi = p->b;
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (x->cum[mid] < target)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return c->grade_rad[hi];
+}
+
+static void part_free(part *p)
+{
+    free(p->jlo);
+    free(p->jhi);
+    free(p->off);
+    free(p->e);
+    free(p->t);
+    free(p->choice);
+    memset(p, 0, sizeof *p);
+}
+
+/* Builds the part's grid and every transition's energy and time. */
+static int part_build(const eco_ctx *x, part *p, lev_error *err)
+{
+    const lev_eco_options *o = x->o;
+    p->nsteps = (int)ceil(p->dist / o->ds_m - 1e-9);
+    if (p->nsteps < 1)
+        p->nsteps = 1;
+    p->h = p->dist / p->nsteps;
+    double vcap = p->v_top;
+    if (x->m->veh.max_speed_mps > 0.0 && vcap > x->m->veh.max_speed_mps)
+        vcap = x->m->veh.max_speed_mps;
+    p->K = (int)ceil(vcap / o->dv_mps - 1e-9);
+    if (p->K < 1)
+        p->K = 1;
+    p->dv = vcap / p->K; /* the top of the grid is the part's top speed */
+    if (p->K > 60000)
+        return lev_fail(err, LEV_E_INVALID, x->c->name, 0, "dv_mps",
+                        "a speed grid of %g m/s is too fine for %g m/s", o->dv_mps,
+                        vcap);
+    p->k_start = (int)lround(p->v_start / p->dv);
+    p->k_end = (int)lround(p->v_end / p->dv);
+    if (p->k_start > p->K)
+        p->k_start = p->K;
+    if (p->k_end > p->K)
+        p->k_end = p->K;
+    int K1 = p->K + 1;
+    p->per_point = x->c->grade_rad != NULL;
+    size_t npts = p->per_point ? (size_t)p->nsteps : 1;
+    p->jlo = malloc(npts * (size_t)K1 * sizeof *p->jlo);
+    p->jhi = malloc(npts * (size_t)K1 * sizeof *p->jhi);
+    p->off = malloc((npts * (size_t)K1 + 1) * sizeof *p->off);
+    p->choice = malloc((size_t)p->nsteps * (size_t)K1 * sizeof *p->choice);
+    if (!p->jlo || !p->jhi || !p->off || !p->choice)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    /* the band of speeds reachable from each: v_j^2 within
+     * v_i^2 - 2 dec h .. v_i^2 + 2 acc h */
+    size_t total = 0;
+    for (size_t s = 0; s < npts; s++)
+        for (int i = 0; i < K1; i++) {
+            double vi = i * p->dv;
+            double lo2 = vi * vi - 2.0 * x->dec * p->h, hi2 = vi * vi + 2.0 * x->acc * p->h;
+            int lo = lo2 <= 0.0 ? 0 : (int)ceil(sqrt(lo2) / p->dv - 1e-9);
+            int hi = (int)floor(sqrt(hi2) / p->dv + 1e-9);
+            if (hi > p->K)
+                hi = p->K;
+            size_t q = s * (size_t)K1 + (size_t)i;
+            p->jlo[q] = lo;
+            p->jhi[q] = hi;
+            p->off[q] = total;
+            total += hi >= lo ? (size_t)(hi - lo + 1) : 0;
+        }
+    p->off[npts * (size_t)K1] = total;
+    if (total > ((size_t)1 << 27))
+        return lev_fail(err, LEV_E_INVALID, x->c->name, 0, "ds_m",
+                        "the grids (%g m, %g m/s) give %zu transitions: too many "
+                        "(make them coarser)", o->ds_m, o->dv_mps, total);
+    p->e = malloc((total ? total : 1) * sizeof *p->e);
+    p->t = malloc((total ? total : 1) * sizeof *p->t);
+    if (!p->e || !p->t)
+        return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+    for (size_t s = 0; s < npts; s++) {
+        double g = p->per_point ? grade_at(x, p, ((double)s + 0.5) * p->h)
+                                : x->m->veh.grade_rad;
+        for (int i = 0; i < K1; i++) {
+            size_t q = s * (size_t)K1 + (size_t)i;
+            for (int j = p->jlo[q]; j <= p->jhi[q]; j++) {
+                size_t k = p->off[q] + (size_t)(j - p->jlo[q]);
+                if (!transition(x, p->soc, i * p->dv, j * p->dv, p->h, g,
+                                &p->e[k], &p->t[k])) {
+                    p->e[k] = INFINITY;
+                    p->t[k] = INFINITY;
+                }
+            }
+        }
+    }
+    return LEV_OK;
+}
+
+/* The programme for multiplier lambda: the part's energy and time on its
+ * best path (INFINITY when no path joins its ends). */
+static void part_solve(part *p, double lambda, double *J_next, double *J_cur)
+{
+    int K1 = p->K + 1;
+    for (int k = 0; k < K1; k++)
+        J_next[k] = k == p->k_end ? 0.0 : INFINITY;
+    for (int s = p->nsteps - 1; s >= 0; s--) {
+        size_t base = p->per_point ? (size_t)s * (size_t)K1 : 0;
+        for (int i = 0; i < K1; i++) {
+            size_t q = base + (size_t)i;
+            double best = INFINITY;
+            int bj = 0;
+            const double *e = p->e + p->off[q], *t = p->t + p->off[q];
+            for (int j = p->jlo[q]; j <= p->jhi[q]; j++) {
+                double v = e[j - p->jlo[q]] + lambda * t[j - p->jlo[q]] + J_next[j];
+                if (v < best) {
+                    best = v;
+                    bj = j;
+                }
+            }
+            J_cur[i] = best;
+            p->choice[(size_t)s * (size_t)K1 + (size_t)i] = (unsigned short)bj;
+        }
+        double *tmp = J_next;
+        J_next = J_cur;
+        J_cur = tmp;
+    }
+    /* J_next now holds the cost from the start: walk the choices */
+    p->e_dp = 0.0;
+    p->t_dp = 0.0;
+    if (!isfinite(J_next[p->k_start])) {
+        p->e_dp = p->t_dp = INFINITY;
+        return;
+    }
+    int i = p->k_start;
+    for (int s = 0; s < p->nsteps; s++) {
+        int j = p->choice[(size_t)s * (size_t)K1 + (size_t)i];
+        size_t q = (p->per_point ? (size_t)s * (size_t)K1 : 0) + (size_t)i;
+        size_t k = p->off[q] + (size_t)(j - p->jlo[q]);
+        p->e_dp += p->e[k];
+        p->t_dp += p->t[k];
+        i = j;
+    }
+}
+
+/* The original's speed u samples after sample a (linear between
+ * samples, at most sample b). */
+static double kept_speed(const double *v, size_t a, size_t b, double u)
+{
+    if (!(u > 0.0))
+        return v[a];
+    size_t k = (size_t)floor(u);
+    if (a + k >= b)
+        return v[b];
+    double f = u - (double)k;
+    return v[a + k] + f * (v[a + k + 1] - v[a + k]);
+}
+
+/* Where the energy of a run goes. */
+static void flows(const lev_step *s, size_t n, double dt, double *aero,
+                  double *roll, double *grade, double *fric, double *motor,
+                  double *batt, double *dl, double *aux)
+{
+    *aero = *roll = *grade = *fric = *motor = *batt = *dl = *aux = 0.0;
+    for (size_t i = 1; i < n; i++) {
+        *aero += s[i].f_aero_N * s[i].distance_m;
+        *roll += s[i].f_roll_N * s[i].distance_m;
+        *grade += s[i].f_grade_N * s[i].distance_m;
+        *fric += s[i].loss_friction_W * dt;
+        *motor += (s[i].loss_motor_W + s[i].loss_inverter_W) * dt;
+        *batt += s[i].loss_battery_W * dt;
+        *dl += s[i].loss_driveline_W * dt;
+        *aux += s[i].p_aux_W * dt;
+    }
+}
+
+/* A part's figures over samples a .. b of a run. */
+static void part_figures(const lev_step *s, size_t a, size_t b, double dt,
+                         double *e, double *vmax, double *apos)
+{
+    double sum = 0.0, top = 0.0, ap = 0.0;
+    size_t np = 0;
+    for (size_t i = a + 1; i <= b; i++) {
+        sum += s[i].p_battery_W * dt;
+        top = s[i].speed_mps > top ? s[i].speed_mps : top;
+        if (s[i].accel_mps2 > 0.05) {
+            ap += s[i].accel_mps2;
+            np++;
+        }
+    }
+    *e = sum;
+    *vmax = top;
+    *apos = np ? ap / (double)np : 0.0;
+}
+
+int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
+            lev_eco_result *r, lev_error *err)
+{
+    if (!r)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "lev_eco: no result");
+    memset(r, 0, sizeof *r);
+    lev_eco_options def;
+    if (!o) {
+        lev_eco_options_default(&def);
+        o = &def;
+    }
+    if (!m || !c || c->n < 2 || !c->speed_mps)
+        return lev_fail(err, LEV_E_INVALID, c ? c->name : "", 0, "cycle",
+                        "lev_eco: a model and a cycle of 2 samples or more");
+    int bad = lev_eco_options_check(o, err);
+    if (bad)
+        return bad;
+    if (!(o->soc0 > m->veh.soc_min && o->soc0 <= 1.0))
+        return lev_fail(err, LEV_E_INVALID, "", 0, "soc0",
+                        "initial SOC must be above the floor %g and at most 1",
+                        m->veh.soc_min);
+    double t_start = lev_clock_s();
+    const size_t n = c->n;
+    const double dt = c->dt_s;
+    eco_ctx x = {m, c, o, o->accel_max_mps2, o->decel_max_mps2, NULL, NULL};
+    x.cum = malloc(n * sizeof *x.cum);
+    x.v = malloc(n * sizeof *x.v);
+    part *parts = calloc(LEV_ECO_SEGMENTS_MAX, sizeof *parts);
+    lev_step *so = malloc(n * sizeof *so);
+    lev_step *se = NULL;
+    double *Ja = NULL, *Jb = NULL;
+    size_t *pa = NULL, *pb = NULL;
+    int rc = LEV_OK;
+    if (!x.cum || !x.v || !parts || !so) {
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        goto done;
+    }
+    /* the original as lev_run runs it; what the vehicle really drives
+     * there (slower than the cycle where it cannot follow) is the profile
+     * to beat: its SOC along the way gives the transitions' battery */
+    lev_run_options ro;
+    lev_run_options_default(&ro);
+    ro.soc0 = o->soc0;
+    ro.stop_on_depletion = 0;
+    rc = lev_run(m, c, &ro, so, &r->orig_sum, err);
+    if (rc == LEV_E_DEPLETED)
+        rc = LEV_OK;
+    if (rc)
+        goto done;
+    for (size_t i = 0; i < n; i++)
+        x.v[i] = so[i].speed_mps;
+    /* its distance (trapezoids) and its accelerations: the comfort limits
+     * are raised to what it does itself */
+    x.cum[0] = 0.0;
+    for (size_t i = 1; i < n; i++) {
+        x.cum[i] = x.cum[i - 1] + 0.5 * (x.v[i] + x.v[i - 1]) * dt;
+        double a = (x.v[i] - x.v[i - 1]) / dt;
+        if (a > x.acc)
+            x.acc = a;
+        if (-a > x.dec)
+            x.dec = -a;
+    }
+    if (!(x.cum[n - 1] > 1.0)) {
+        rc = lev_fail(err, LEV_E_INVALID, c->name, 0, "cycle",
+                      "the cycle covers %g m: nothing to drive", x.cum[n - 1]);
+        goto done;
+    }
+    /* the parts between stops: a standstill of stop_min_s or more is a
+     * stop; the parts run from the last sample of one stop to the first
+     * of the next (or the cycle's ends) */
+    size_t stop_n = (size_t)ceil(o->stop_min_s / dt - 1e-9);
+    if (stop_n < 1)
+        stop_n = 1;
+    const double *v = x.v;
+    int np = 0;
+    double t_stops = 0.0;
+    /* i: the last standing sample before the motion (or 0) */
+    size_t i = 0;
+    while (i + 1 < n && v[i + 1] < MOVING_MPS)
+        i++;
+    t_stops += (double)i * dt;
+    r->stops += i > 0;
+    while (i + 1 < n) {
+        /* the part from i: up to the first sample of the next stop */
+        size_t k = i + 1, z = k;
+        for (;;) {
+            while (k + 1 < n && v[k] >= MOVING_MPS)
+                k++;
+            z = k; /* the standstill k .. z */
+            while (z + 1 < n && v[z + 1] < MOVING_MPS)
+                z++;
+            if (k + 1 >= n || z + 1 >= n || z - k >= stop_n)
+                break;
+            k = z + 1; /* a short standstill: inside the part */
+        }
+        if (np == LEV_ECO_SEGMENTS_MAX) {
+            rc = lev_fail(err, LEV_E_INVALID, c->name, 0, "cycle",
+                          "more than %d parts between stops", LEV_ECO_SEGMENTS_MAX);
+            goto done;
+        }
+        part *p = &parts[np];
+        p->a = i;
+        p->b = k;
+        p->dist = x.cum[k] - x.cum[i];
+        p->t_orig = (double)(k - i) * dt;
+        p->v_start = v[i] < MOVING_MPS ? 0.0 : v[i];
+        p->v_end = v[k] < MOVING_MPS ? 0.0 : v[k];
+        for (size_t q = i; q <= k; q++)
+            p->v_top = v[q] > p->v_top ? v[q] : p->v_top;
+        if (p->dist > 0.5)
+            np++;
+        else
+            memset(p, 0, sizeof *p); /* a creep of less than half a metre:
+                                        part of the stop */
+        t_stops += (double)(z - k) * dt + (p->dist > 0.5 ? 0.0 : (double)(k - i) * dt);
+        r->stops += z > k && z + 1 < n;
+        i = z;
+    }
+    r->nseg = np;
+    for (int q = 0; q < np; q++) {
+        double s_mid = so[(parts[q].a + parts[q].b) / 2].soc;
+        parts[q].soc = s_mid > m->veh.soc_min ? s_mid : m->veh.soc_min + 1e-6;
+    }
+    size_t kmax = 2;
+    for (int q = 0; q < np; q++) {
+        rc = part_build(&x, &parts[q], err);
+        if (rc)
+            goto done;
+        if ((size_t)parts[q].K + 1 > kmax)
+            kmax = (size_t)parts[q].K + 1;
+    }
+    Ja = malloc(kmax * sizeof *Ja);
+    Jb = malloc(kmax * sizeof *Jb);
+    if (!Ja || !Jb) {
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        goto done;
+    }
+    double t_orig = (double)(n - 1) * dt;
+    r->time_orig_s = t_orig;
+    r->time_limit_s = o->time_budget * t_orig;
+    /* each part within its own share of the budget: a part may not buy
+     * time from another (an urban street driven at its top speed all the
+     * way to slow down on the motorway is not a profile traffic allows);
+     * its multiplier on time by bisection */
+    double T = t_stops, E = 0.0, lam_max = 0.0;
+    for (int q = 0; q < np; q++) {
+        part *p = &parts[q];
+        double limit = o->time_budget * p->t_orig;
+        double lo = 0.0, hi = 1.0;
+        part_solve(p, 0.0, Ja, Jb);
+        if (!isfinite(p->t_dp))
+            p->kept = 1; /* no path on the grids joins its ends */
+        if (!p->kept && p->t_dp > limit) {
+            for (;;) {
+                part_solve(p, hi, Ja, Jb);
+                if (p->t_dp <= limit)
+                    break;
+                if (hi > 1e8) {
+                    p->kept = 1; /* none as fast as the original on the grids */
+                    break;
+                }
+                lo = hi;
+                hi *= 4.0;
+            }
+        }
+        if (p->kept) {
+            double e = 0.0;
+            for (size_t k = p->a + 1; k <= p->b; k++)
+                e += so[k].p_battery_W * dt;
+            p->e_dp = e;
+            p->t_dp = p->t_orig;
+            r->kept++;
+        } else if (p->t_dp > limit - 1e-9 || hi > 1.0) {
+            for (int it = 0; it < 40 && hi - lo > 1e-6 * hi; it++) {
+                double mid = 0.5 * (lo + hi);
+                part_solve(p, mid, Ja, Jb);
+                if (p->t_dp <= limit)
+                    hi = mid;
+                else
+                    lo = mid;
+            }
+            part_solve(p, hi, Ja, Jb);
+            lam_max = hi > lam_max ? hi : lam_max;
+        }
+        T += p->t_dp;
+        E += p->e_dp;
+    }
+    r->lambda_J_per_s = lam_max;
+    r->e_dp_J = E;
+
+    /* the profile in time: stops in place, each part along its path with
+     * constant acceleration between grid points, sampled every dt */
+    size_t cap = (size_t)ceil(T / dt) + 4;
+    double *ts = malloc(cap * sizeof *ts), *vs = malloc(cap * sizeof *vs);
+    if (!ts || !vs) {
+        free(ts);
+        free(vs);
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        goto done;
+    }
+    size_t ns = 0;
+    pa = malloc((size_t)(np + 1) * sizeof *pa);
+    pb = malloc((size_t)(np + 1) * sizeof *pb);
+    if (!pa || !pb) {
+        free(ts);
+        free(vs);
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        goto done;
+    }
+    double clock = 0.0; /* time at the current knot of the eco profile */
+    double next = 0.0;  /* the next sample's time */
+    size_t pos = 0;     /* the original's sample the profile has reached */
+#define EMIT_UNTIL(t1, v_of)                                                  \
+    while (next <= (t1) + 1e-9 && ns < cap) {                                 \
+        ts[ns] = (double)ns * dt;                                             \
+        vs[ns] = (v_of);                                                      \
+        ns++;                                                                 \
+        next = (double)ns * dt;                                               \
+    }
+    for (int q = 0; q <= np; q++) {
+        /* the standstill before part q (or after the last) */
+        size_t stop_end = q < np ? parts[q].a : n - 1;
+        if (stop_end > pos) {
+            double t1 = clock + (double)(stop_end - pos) * dt;
+            EMIT_UNTIL(t1, 0.0);
+            clock = t1;
+        }
+        if (q == np)
+            break;
+        part *p = &parts[q];
+        pa[q] = ns ? ns - 1 : 0; /* the sample at or before the part's start */
+        if (p->kept) { /* the original's own samples, shifted in time */
+            double t0 = clock, t1 = clock + p->t_orig;
+            EMIT_UNTIL(t1, kept_speed(x.v, p->a, p->b, (next - t0) / dt));
+            clock = t1;
+            pb[q] = ns ? ns - 1 : 0;
+            pos = p->b;
+            continue;
+        }
+        int K1 = p->K + 1, ii = p->k_start;
+        for (int s = 0; s < p->nsteps; s++) {
+            int j = p->choice[(size_t)s * (size_t)K1 + (size_t)ii];
+            double vi = ii * p->dv, vj = j * p->dv;
+            double dts = 2.0 * p->h / (vi + vj);
+            double t1 = clock + dts;
+            EMIT_UNTIL(t1, vi + (vj - vi) * (next - clock) / dts);
+            clock = t1;
+            ii = j;
+        }
+        pb[q] = ns ? ns - 1 : 0;
+        pos = p->b;
+    }
+    /* the last instant, when it falls between samples: one more sample at
+     * the end speed, so that a profile that ends standing ends at 0 */
+    if (ns < cap && (ns == 0 || ts[ns - 1] < clock - 1e-9)) {
+        ts[ns] = (double)ns * dt;
+        vs[ns] = x.v[n - 1] < MOVING_MPS ? 0.0 : x.v[n - 1];
+        ns++;
+    }
+#undef EMIT_UNTIL
+    rc = lev_cycle_from_samples(c->name, ns, ts, vs, NULL, dt, &r->eco, err);
+    free(ts);
+    free(vs);
+    if (rc)
+        goto done;
+    snprintf(r->eco.name, sizeof r->eco.name, "%.50s_eco", c->name);
+    r->time_eco_s = (double)(r->eco.n - 1) * dt;
+    r->dp_seconds = lev_clock_s() - t_start;
+
+    /* both profiles run as lev_run runs them */
+    se = malloc(r->eco.n * sizeof *se);
+    if (!se) {
+        rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        goto done;
+    }
+    rc = lev_run(m, &r->eco, &ro, se, &r->eco_sum, err);
+    if (rc == LEV_E_DEPLETED)
+        rc = LEV_OK;
+    if (rc)
+        goto done;
+    flows(so, n, dt, &r->aero_J[0], &r->roll_J[0], &r->grade_J[0], &r->friction_J[0],
+          &r->motor_loss_J[0], &r->battery_loss_J[0], &r->driveline_loss_J[0],
+          &r->aux_J[0]);
+    flows(se, r->eco.n, dt, &r->aero_J[1], &r->roll_J[1], &r->grade_J[1],
+          &r->friction_J[1], &r->motor_loss_J[1], &r->battery_loss_J[1],
+          &r->driveline_loss_J[1], &r->aux_J[1]);
+    /* each part in both runs: the original's samples a .. b, the eco's
+     * from the sample at or before its start to the last within it */
+    for (int q = 0; q < np; q++) {
+        const part *p = &parts[q];
+        lev_eco_segment *g = &r->seg[q];
+        g->distance_m = p->dist;
+        g->time_orig_s = p->t_orig;
+        part_figures(so, p->a, p->b, dt, &g->e_orig_J, &g->v_max_orig_mps,
+                     &g->accel_pos_orig_mps2);
+        g->v_mean_orig_mps = p->dist / p->t_orig;
+        size_t ea = pa[q], eb = pb[q] + 1 < r->eco.n ? pb[q] + 1 : pb[q];
+        g->time_eco_s = parts[q].t_dp;
+        g->e_dp_J = parts[q].e_dp;
+        part_figures(se, ea, eb, dt, &g->e_eco_J, &g->v_max_eco_mps,
+                     &g->accel_pos_eco_mps2);
+        g->v_mean_eco_mps = g->time_eco_s > 0.0 ? p->dist / g->time_eco_s : 0.0;
+    }
+done:
+    free(pa);
+    free(pb);
+    for (int q = 0; parts && q < LEV_ECO_SEGMENTS_MAX && (parts[q].jlo || parts[q].e); q++)
+        part_free(&parts[q]);
+    free(parts);
+    free(x.cum);
+    free(x.v);
+    free(so);
+    free(se);
+    free(Ja);
+    free(Jb);
+    if (rc)
+        lev_eco_free(r);
+    return rc;
+}

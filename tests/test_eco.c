@@ -1,0 +1,145 @@
+/* Eco-driving (levsim/eco.h) on every built-in cycle: the eco profile
+ * costs no more than what the vehicle drives on the original in the same
+ * time, and less the more time it may take; it covers the same distance,
+ * keeps the stops, stays within its limits and within the time budget;
+ * the programme's own energy agrees with lev_run's of the sampled profile;
+ * bad options are refused. */
+#include "check.h"
+#include "levsim/eco.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* standstills of at least n samples (speed below 0.01 m/s) between motion */
+static int count_stops(const double *v, size_t n, size_t min_samples)
+{
+    int stops = 0;
+    size_t i = 0;
+    while (i < n && v[i] < 0.01)
+        i++;
+    while (i < n) {
+        while (i < n && v[i] >= 0.01)
+            i++;
+        size_t j = i;
+        while (j < n && v[j] < 0.01)
+            j++;
+        if (j < n && j - i >= min_samples)
+            stops++;
+        i = j;
+    }
+    return stops;
+}
+
+static void one(const lev_model *m, const char *cycle, lev_eco_result *r)
+{
+    lev_cycle c;
+    lev_error err;
+    if (lev_cycle_builtin(cycle, 1.0, &c, &err)) {
+        CHECK_(0, "%s: %s", cycle, err.message);
+        return;
+    }
+    double budgets[3] = {1.0, 1.05, 1.10}, e[3] = {0};
+    for (int k = 0; k < 3; k++) {
+        lev_eco_options o;
+        lev_eco_options_default(&o);
+        o.time_budget = budgets[k];
+        int rc = lev_eco(m, &c, &o, r, &err);
+        CHECK_(rc == LEV_OK, "%s at %.2f: %s", cycle, budgets[k], rc ? err.message : "");
+        if (rc)
+            continue;
+        e[k] = r->eco_sum.e_battery_J;
+        double e0 = r->orig_sum.e_battery_J;
+        /* no more than the original (the original's own profile is always
+         * a candidate, to the grids' rounding) */
+        CHECK_(e[k] <= e0 * (1.0 + 1e-3), "%s at %.2f: eco %.1f Wh, original %.1f",
+               cycle, budgets[k], e[k] / 3600.0, e0 / 3600.0);
+        /* the same distance, within the time budget */
+        CHECK_(fabs(r->eco_sum.distance_m - r->orig_sum.distance_m) <=
+                   0.005 * r->orig_sum.distance_m + 5.0,
+               "%s: distance %.1f m against %.1f", cycle, r->eco_sum.distance_m,
+               r->orig_sum.distance_m);
+        CHECK_(r->time_eco_s <= budgets[k] * r->time_orig_s + 2.0 * c.dt_s,
+               "%s at %.2f: %.0f s against %.0f", cycle, budgets[k], r->time_eco_s,
+               r->time_orig_s);
+        /* the stops are kept (a stop of the original is one of the eco's) */
+        CHECK_(count_stops(r->eco.speed_mps, r->eco.n, 2) >= r->stops - 1,
+               "%s: %d stops in the eco profile, %d kept", cycle,
+               count_stops(r->eco.speed_mps, r->eco.n, 2), r->stops);
+        /* the sampled profile within the comfort limits, or within what
+         * the original does (the limits are raised to it) */
+        double amax = o.accel_max_mps2, dmax = o.decel_max_mps2;
+        for (size_t i = 1; i < c.n; i++) {
+            double a = (c.speed_mps[i] - c.speed_mps[i - 1]) / c.dt_s;
+            amax = a > amax ? a : amax;
+            dmax = -a > dmax ? -a : dmax;
+        }
+        double worst_up = 0.0, worst_down = 0.0;
+        for (size_t i = 1; i < r->eco.n; i++) {
+            double a = (r->eco.speed_mps[i] - r->eco.speed_mps[i - 1]) / r->eco.dt_s;
+            worst_up = a > worst_up ? a : worst_up;
+            worst_down = -a > worst_down ? -a : worst_down;
+        }
+        CHECK_(worst_up <= amax + 1e-6 && worst_down <= dmax + 1e-6,
+               "%s: %.3f up / %.3f down against %.3f / %.3f", cycle, worst_up,
+               worst_down, amax, dmax);
+        /* the programme's cost model is the run's (at the step's mean speed;
+         * the thesis's end-speed point charges a long step's inertia more
+         * than 1 s steps do, and only the run's figures are reported) */
+        if (k == 0 && e0 > 0.0 && m->veh.speed_point == LEV_SPEED_MID)
+            CHECK_(fabs(r->e_dp_J - e[k]) <= 0.06 * e[k] + 3.6e3,
+                   "%s: the programme says %.1f Wh, the run %.1f", cycle,
+                   r->e_dp_J / 3600.0, e[k] / 3600.0);
+        lev_eco_free(r);
+    }
+    /* more time, no more energy */
+    CHECK_(e[1] <= e[0] * (1.0 + 1e-3) && e[2] <= e[1] * (1.0 + 1e-3),
+           "%s: %.1f, %.1f, %.1f Wh at 1.00, 1.05, 1.10", cycle, e[0] / 3600.0,
+           e[1] / 3600.0, e[2] / 3600.0);
+    lev_cycle_free(&c);
+}
+
+int main(void)
+{
+    lev_eco_result *r = malloc(sizeof *r);
+    lev_model *m = malloc(sizeof *m);
+    const char *const presets[] = {"changchun", "quadricycle"};
+    for (int p = 0; p < 2; p++) {
+        lev_vehicle v;
+        lev_error err;
+        lev_vehicle_preset(presets[p], &v, &err);
+        if (lev_model_init(m, &v, &err))
+            return 1;
+        for (const char *const *name = lev_cycle_builtin_names(); *name; name++)
+            one(m, *name, r);
+    }
+    /* refusals */
+    lev_vehicle v;
+    lev_error err;
+    lev_vehicle_preset("changchun", &v, &err);
+    lev_model_init(m, &v, &err);
+    lev_cycle c;
+    lev_cycle_builtin("ECE15", 1.0, &c, &err);
+    lev_eco_options o;
+    lev_eco_options_default(&o);
+    o.time_budget = 0.9;
+    CHECK(lev_eco(m, &c, &o, r, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "faster than the original") != NULL);
+    lev_eco_options_default(&o);
+    o.ds_m = 0.0;
+    CHECK(lev_eco(m, &c, &o, r, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "distance grid") != NULL);
+    lev_eco_options_default(&o);
+    o.soc0 = 0.0;
+    CHECK(lev_eco(m, &c, &o, r, &err) == LEV_E_INVALID);
+    /* a cycle that stands still all along */
+    for (size_t i = 0; i < c.n; i++)
+        c.speed_mps[i] = 0.0;
+    lev_eco_options_default(&o);
+    CHECK(lev_eco(m, &c, &o, r, &err) == LEV_E_INVALID);
+    CHECK(strstr(err.message, "nothing to drive") != NULL);
+    lev_cycle_free(&c);
+    free(r);
+    free(m);
+    return CHECK_DONE();
+}
