@@ -40,6 +40,7 @@ static const char PLOT_OPTIONS[] =
     "                       in order; as levsim log); default sg:7:3\n"
     "  --zoom T0:T1         (filter figures) the close-up, s of log time;\n"
     "                       default the 120 s where the filters change most\n"
+    "  --time-budget X      (eco) at most X times the original's time; 1.05\n"
     "  --set KEY=VALUE      override a vehicle value (repeatable)\n"
     "  --param KEY=VALUES   (sensitivity) a grid parameter as levsim sweep takes\n"
     "                       it (once or twice: panels, then lines); default the\n"
@@ -139,6 +140,7 @@ int cmd_plot(int argc, char **argv)
         {"--thermal", CLI_FLAG, &job.thermal}, {"--ambient-C", CLI_NUMBER, &job.ambient_C},
         {"--battery-temp0-C", CLI_NUMBER, &job.temp0_C},
         {"--zoom", CLI_STRING, &zoom_s},      {"--param", CLI_LIST, &params},
+        {"--time-budget", CLI_NUMBER, &job.eco_time_budget},
         {NULL, 0, NULL}};
     int p = cli_parse_options("plot", argc - 1, argv + 1, options, plot_help());
     if (p)

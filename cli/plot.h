@@ -80,6 +80,8 @@ typedef struct plot_input {
     const lev_step *trip_steps;
     const char *trip_why;           /* why there is no trip, or NULL        */
     const plot_sens *sens;          /* the sensitivity grid, or NULL       */
+    double eco_time_budget;         /* the eco figure's budget (> 0)       */
+    double soc0;                    /* the run's initial SOC               */
 } plot_input;
 
 /* Drawing state of one figure (plot.c). */
@@ -285,6 +287,8 @@ void plot_draw_sensitivity(plot_ctx *c, const plot_input *in);
 /* ---- the estimator replayed on a trip (plot_estimate.c) ---------------- */
 int plot_check_estimate(const plot_input *in, char *why, size_t nwhy);
 void plot_draw_estimate(plot_ctx *c, const plot_input *in);
+/* the eco profile of the run's cycle (plot_estimate.c) */
+void plot_draw_eco(plot_ctx *c, const plot_input *in);
 
 /* ---- the simulation behind the figures (plot_job.c) --------------------- */
 
@@ -348,6 +352,7 @@ typedef struct plot_job {
     char trip_why[1024];                /* why the trip failed, or ""      */
     int have_sens;
     plot_sens sens;
+    double eco_time_budget;             /* --time-budget (eco); default 1.05 */
 } plot_job;
 
 void plot_job_init(plot_job *j);

@@ -9,6 +9,7 @@
 
 #ifdef LEVSIM_HAVE_PLPLOT
 
+#include "levsim/eco.h"
 #include "levsim/estimate.h"
 
 #include <math.h>
@@ -153,6 +154,98 @@ done:
     free(t);
     for (int k = 0; k < 12; k++)
         free(y[k]);
+}
+
+/* ---- eco: the eco profile of the run's cycle (levsim eco) --------------- */
+
+void plot_draw_eco(plot_ctx *c, const plot_input *in)
+{
+    lev_model *m = malloc(sizeof *m);
+    lev_eco_result *r = malloc(sizeof *r);
+    lev_error err;
+    lev_eco_options o;
+    lev_eco_options_default(&o);
+    o.time_budget = in->eco_time_budget;
+    o.soc0 = in->soc0 > 0.0 && in->soc0 <= 1.0 ? in->soc0 : 1.0;
+    double *t0 = NULL, *v0 = NULL, *e0 = NULL, *t1 = NULL, *v1 = NULL, *e1 = NULL;
+    if (!m || !r) {
+        plot_layout(c, 1, 0.0, "levsim: out of memory while drawing this figure");
+        goto done;
+    }
+    memset(r, 0, sizeof *r);
+    if (lev_model_init(m, in->veh, &err) || lev_eco(m, in->cyc, &o, r, &err)) {
+        char msg[1200];
+        snprintf(msg, sizeof msg, "levsim: no eco profile: %s", err.message);
+        plot_layout(c, 1, 0.0, msg);
+        goto done;
+    }
+    /* the eco profile's own run, for its cumulated energy */
+    lev_step *se = malloc(r->eco.n * sizeof *se);
+    size_t n0 = in->nsteps, n1 = r->eco.n;
+    t0 = malloc(n0 * sizeof *t0), v0 = malloc(n0 * sizeof *v0), e0 = malloc(n0 * sizeof *e0);
+    t1 = malloc(n1 * sizeof *t1), v1 = malloc(n1 * sizeof *v1), e1 = malloc(n1 * sizeof *e1);
+    lev_run_options ro;
+    lev_run_options_default(&ro);
+    ro.soc0 = o.soc0;
+    ro.stop_on_depletion = 0;
+    lev_summary sum;
+    if (!se || !t0 || !v0 || !e0 || !t1 || !v1 || !e1 ||
+        (lev_run(m, &r->eco, &ro, se, &sum, &err) != LEV_OK &&
+         err.message[0] && !sum.depleted)) {
+        free(se);
+        plot_layout(c, 1, 0.0, "levsim: the eco profile could not be run");
+        goto done;
+    }
+    for (size_t i = 0; i < n0; i++) {
+        t0[i] = in->steps[i].time_s;
+        v0[i] = in->steps[i].speed_mps * 3.6;
+        e0[i] = (i ? e0[i - 1] : 0.0) + (i ? in->steps[i].p_battery_W * in->cyc->dt_s / 3.6e6 : 0.0);
+    }
+    for (size_t i = 0; i < n1; i++) {
+        t1[i] = se[i].time_s;
+        v1[i] = se[i].speed_mps * 3.6;
+        e1[i] = (i ? e1[i - 1] : 0.0) + (i ? se[i].p_battery_W * r->eco.dt_s / 3.6e6 : 0.0);
+    }
+    free(se);
+    char title[400], note[300];
+    snprintf(title, sizeof title, "%s on %s: the eco profile within %.2f times "
+             "the time", in->veh->name, in->cyc->name, o.time_budget);
+    plot_layout(c, 2, 0.0, title);
+    double x0 = 0.0, x1 = fmax(t0[n0 - 1], t1[n1 - 1]), y0, y1;
+    plot_nice_range(&x0, &x1);
+    plot_extent e;
+    plot_extent_init(&e);
+    plot_extent_add(&e, v0, n0);
+    plot_extent_add(&e, v1, n1);
+    plot_extent_value(&e, 0.0);
+    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    plot_panel(c, 0, x0, x1, y0, y1, "time [s]", "speed [km/h]", 1);
+    plot_line(c, PLOT_S_REF, "speed_orig_kmh", "what the vehicle drives on the cycle", t0, v0, n0);
+    plot_line(c, PLOT_S_A, "speed_eco_kmh", "eco profile", t1, v1, n1);
+    plot_panel_finish(c);
+    plot_extent_init(&e);
+    plot_extent_add(&e, e0, n0);
+    plot_extent_add(&e, e1, n1);
+    plot_extent_value(&e, 0.0);
+    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    plot_panel(c, 1, x0, x1, y0, y1, "time [s]", "battery energy [kWh]", 1);
+    plot_line(c, PLOT_S_REF, "e_orig_kWh", "original", t0, e0, n0);
+    plot_line(c, PLOT_S_A, "e_eco_kWh", "eco", t1, e1, n1);
+    double s = r->orig_sum.e_battery_J > 0.0
+                   ? 100.0 * (r->orig_sum.e_battery_J - r->eco_sum.e_battery_J) /
+                         r->orig_sum.e_battery_J
+                   : 0.0;
+    snprintf(note, sizeof note, "%.3f kWh instead of %.3f: %.1f %% less, "
+             "%+.0f s", r->eco_sum.e_battery_J / 3.6e6,
+             r->orig_sum.e_battery_J / 3.6e6, s, r->time_eco_s - r->time_orig_s);
+    plot_note_box(c, 0.012, 0.9, 0.0, note);
+    plot_panel_finish(c);
+done:
+    if (r)
+        lev_eco_free(r);
+    free(r);
+    free(m);
+    free(t0), free(v0), free(e0), free(t1), free(v1), free(e1);
 }
 
 #else

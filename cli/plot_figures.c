@@ -796,6 +796,8 @@ static const plot_kind KINDS[] = {
     {"sensitivity", "simulated vs measured SOC of a logged trip over a grid of two parameters (default K_r x aux)",
      "figures 4.7-4.9", PLOT_SRC_TRIP, 1200, 1400, plot_check_sensitivity,
      plot_draw_sensitivity},
+    {"eco", "the eco profile of the cycle within the time budget (levsim eco): speed and cumulated battery energy, original vs eco",
+     "the conclusions (future work)", PLOT_SRC_RUN, 1200, 900, check_run, plot_draw_eco},
     /* the on-board estimator replayed on the trip (plot_estimate.c) */
     {"estimate", "the on-board estimate replayed on a logged trip: the rest of the trip's energy with its band vs the truth and the model alone, the SOC, the range",
      "the conclusions (future work)", PLOT_SRC_TRIP, 1200, 1200, plot_check_estimate,

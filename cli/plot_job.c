@@ -16,6 +16,7 @@ void plot_job_init(plot_job *j)
     j->dt_s = 1.0;
     j->zoom_t0 = j->zoom_t1 = NAN;
     j->trip_soc0 = NAN;
+    j->eco_time_budget = 1.05;
     j->ambient_C = j->temp0_C = NAN;
     lev_run_options_default(&j->run_opts);
     lev_range_options_default(&j->range_opts);
@@ -362,6 +363,8 @@ void plot_job_input(const plot_job *j, plot_input *in)
     }
     in->zoom_t0 = j->zoom_t0;
     in->zoom_t1 = j->zoom_t1;
+    in->eco_time_budget = j->eco_time_budget;
+    in->soc0 = j->run_opts.soc0;
     if (j->have_trip) {
         in->trip = &j->trip;
         in->val = &j->val;

@@ -13,7 +13,7 @@ fi
 # The figures and their stated sizes (docs/plots.md).
 KINDS="speed:1200x900 torque:1200x800 efficiency:1200x800 cvt:1200x900
 cvt-map:1200x800 power:1200x900 battery:1200x1100 soc:1200x700
-range:1200x1100 cycle:1200x700 safd:1200x800"
+range:1200x1100 cycle:1200x700 safd:1200x800 eco:1200x900"
 
 . "$(dirname "$0")/plot.inc"
 
@@ -27,6 +27,11 @@ for ks in $KINDS; do
     "$(wc -l < "$TMP/$k.csv")" -gt 2
   check "no temporary left for $k" test ! -e "$TMP/$k.png.tmp" -a ! -e "$TMP/$k.csv.tmp"
 done
+# the eco figure draws levsim eco's profile: its energy ends where levsim eco's does
+"$LEVSIM" eco --json "$TMP/eco.json" --quiet
+lastv() { awk -F, -v s="$1" '$1 == s { y = $3 } END { print y }' "$2"; }
+check "plot eco's eco energy ends at levsim eco's energy_eco_kWh" awk -v a="$(lastv e_eco_kWh "$TMP/eco.csv")" \
+  -v b="$(sed -n 's/.*"energy_eco_kWh": \([^,]*\),*/\1/p' "$TMP/eco.json")" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-6 * b) }'
 # the kinds the help lists are the kinds tested here
 "$LEVSIM" plot --help > "$TMP/help.txt"
 listed=$(awk '/^kinds:/ { on = 1; next } /^options:/ { on = 0 } on && /^  [a-z]/ { print $1 }' "$TMP/help.txt" | sort | tr '\n' ' ')
@@ -113,7 +118,7 @@ check "depleted run still drawn" png_ok "$TMP/dep.png" 1200x700
 
 # ---- levsim report ----------------------------------------------------------
 D=$TMP/report/sub
-expect 0 "11 figures" -- "$LEVSIM" report --out "$D"
+expect 0 "12 figures" -- "$LEVSIM" report --out "$D"
 for ks in $KINDS; do
   k=${ks%%:*}; size=${ks#*:}
   check "report $k.png of $size" png_ok "$D/$k.png" "$size"

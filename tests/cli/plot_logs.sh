@@ -125,7 +125,7 @@ check "--filter ma:7 gives the cycle levsim log --filter ma:7 writes" same speed
 
 # ---- levsim report --log -------------------------------------------------------
 D=$TMP/report
-expect 0 "16 figures (png) of vehicle 'quadricycle' on the log 'twizy_T3_05_25_2021_1'" -- \
+expect 0 "17 figures (png) of vehicle 'quadricycle' on the log 'twizy_T3_05_25_2021_1'" -- \
   "$LEVSIM" report --log "$T3" --mapping "$LOGS/twizy.map" --set vehicle.max_speed_kmh=0 \
   --out "$D" --formats png --no-range
 RUN_KINDS="speed:1200x900 torque:1200x800 efficiency:1200x800 cvt:1200x900
@@ -148,7 +148,7 @@ check "index.html names the run's filter" grep -q "filtered with <code>sg:7:3</c
 check "index.html gives the redraw command" grep -qF "levsim plot gps --log $T3 --mapping $LOGS/twizy.map" "$D/index.html"
 check "report: no temporary files" test -z "$(find "$D" -name '*.tmp')"
 # with the range test: the log's cycle driven again and again
-expect 0 "17 figures (png)" -- "$LEVSIM" report --log "$T3" --out "$TMP/report2" --formats png
+expect 0 "18 figures (png)" -- "$LEVSIM" report --log "$T3" --out "$TMP/report2" --formats png
 check "report: the range test on the log's cycle" png_ok "$TMP/report2/range.png" 1200x1100
 check "report: range.csv" test -s "$TMP/report2/range.csv"
 # a log without GPS: the GPS figure is left out, and index.html says why
