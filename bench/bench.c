@@ -10,6 +10,7 @@
  * Usage: levsim-bench [seconds-per-figure] */
 #define _POSIX_C_SOURCE 199309L
 #include "levsim/levsim.h"
+#include "levsim/eco.h"
 #include "levsim/estimate.h"
 #include "levsim/log.h"
 #include "levsim/procedure.h"
@@ -143,6 +144,29 @@ int main(int argc, char **argv)
         sink += q.soc;
         printf("%-20s %7s %14.1f\n", "lev_estimator_update", "-", 1e9 * b / (double)k);
         free(e);
+    }
+    /* eco-driving: the programme on UDDS (10.8 km for the default vehicle,
+     * 12 km for a car), budget 1.05 */
+    {
+        lev_cycle u = {0};
+        lev_eco_result *er = malloc(sizeof *er);
+        if (!er || lev_cycle_builtin("UDDS", 1.0, &u, &err))
+            return 1;
+        lev_eco_options eo;
+        lev_eco_options_default(&eo);
+        double best = 1e30;
+        for (int rep = 0; rep < 3; rep++) {
+            double a = now_s();
+            if (lev_eco(m, &u, &eo, er, &err))
+                return 1;
+            double b = now_s() - a;
+            best = b < best ? b : best;
+            sink += er->eco_sum.e_battery_J;
+            lev_eco_free(er);
+        }
+        printf("lev_eco UDDS (1.05)        %.3f s for the profile and both runs\n", best);
+        free(er);
+        lev_cycle_free(&u);
     }
     /* the CSV readers: a 200 000-row 1 Hz trace in memory, as a cycle and
      * as a log (the text is built once; parsing and the cycle's checks and

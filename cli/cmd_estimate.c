@@ -27,6 +27,8 @@ static const char ESTIMATE_HELP[] =
     "                       shows; default 0.02\n"
     "  --prior-scale-sd X   prior standard deviation of the scale a; 0.1\n"
     "  --prior-load-sd-W X  prior standard deviation of the load b, W; 100\n"
+    "  --route CYCLE        also the range driving this cycle from each sample\n"
+    "                       on (a built-in name or a CSV cycle), in --out\n"
     "  --at F               a fraction of the trip to judge at (repeatable,\n"
     "                       increasing; default 0.25, 0.5, 0.75)\n"
     "outputs:\n"
@@ -36,6 +38,7 @@ static const char ESTIMATE_HELP[] =
     "                       bands, and the measured rest)\n"
     "  --points FILE        the judged points: trip, fraction, adaptation,\n"
     "                       measured and predicted rest (CSV)\n"
+    "  --json FILE          the overall figures per point (JSON)\n"
     "  --quiet              print only the overall lines\n"
     "  --help               this text\n"
     "\n"
@@ -85,6 +88,7 @@ static void write_series_header(FILE *f)
           "e_used_kWh,e_model_kWh,e_available_kWh,wh_per_km_recent,"
           "range_p10_km,range_p50_km,range_p90_km,route_left_km,"
           "e_route_p10_kWh,e_route_p50_kWh,e_route_p90_kWh,e_rest_measured_kWh,"
+          "range_pattern_p10_km,range_pattern_p50_km,range_pattern_p90_km,"
           "windows,converged\n", f);
 }
 
@@ -121,6 +125,10 @@ static void write_series(FILE *f, const lev_trip *t, const lev_estimate *s,
         for (int k = 0; k < 3; k++)
             kwh(f, e->e_route_J[k]);
         kwh(f, rest[i]);
+        for (int k = 0; k < 3; k++) {
+            fputc(',', f);
+            cli_csv_num(f, e->range_pattern_km[k]);
+        }
         fprintf(f, ",%d,%d\n", e->windows, e->converged);
     }
 }
@@ -128,7 +136,7 @@ static void write_series(FILE *f, const lev_trip *t, const lev_estimate *s,
 int cmd_estimate(int argc, char **argv)
 {
     static vc_cli c;
-    const char *out = NULL, *points_out = NULL;
+    const char *out = NULL, *points_out = NULL, *route = NULL, *json = NULL;
     int quiet = 0;
     lev_estimator_options def;
     lev_estimator_options_default(&def);
@@ -145,13 +153,15 @@ int cmd_estimate(int argc, char **argv)
                                 {"--prior-scale-sd", CLI_NUMBER, &prior_scale},
                                 {"--prior-load-sd-W", CLI_NUMBER, &prior_load},
                                 {"--at", CLI_LIST, &at},
+                                {"--route", CLI_STRING, &route},
+                                {"--json", CLI_STRING, &json},
                                 {NULL, 0, NULL}};
     int pr = vc_cli_parse("estimate", argc, argv, extra, ESTIMATE_HELP, &c);
     if (pr)
         return pr > 0 ? EXIT_OK_ : EXIT_USAGE;
     {
-        const char *outs[] = {out, points_out};
-        if (vc_cli_plan(&c, outs, 2))
+        const char *outs[] = {out, points_out, json};
+        if (vc_cli_plan(&c, outs, 3))
             return EXIT_OUTPUT;
     }
     if (c.logs.n == 0) {
@@ -181,6 +191,8 @@ int cmd_estimate(int argc, char **argv)
     eo[1] = eo[0];
     eo[1].adapt = 0;
 
+    lev_route pattern;
+    memset(&pattern, 0, sizeof pattern);
     static lev_vehicle veh;
     lev_log_mapping map;
     lev_trip_options to;
@@ -229,6 +241,17 @@ int cmd_estimate(int argc, char **argv)
             goto done;
         }
     }
+    if (route) {
+        lev_cycle rc_cycle = {0};
+        int bad = cli_load_cycle(route, c.dt, &rc_cycle, &err) ||
+                  lev_route_prepare(model, &rc_cycle, 1.0, &pattern, &err);
+        lev_cycle_free(&rc_cycle);
+        if (bad) {
+            fprintf(stderr, "levsim estimate: --route: %s\n", err.message);
+            rc = EXIT_INPUT;
+            goto done;
+        }
+    }
     size_t loaded = vc_cli_load("estimate", c.logs.item, n, &map, &to,
                                 nthreads, trips, load_st);
     if (out) {
@@ -262,7 +285,8 @@ int cmd_estimate(int argc, char **argv)
         }
         for (int a = 0; a < 2; a++) {
             double t0 = lev_clock_s();
-            int st = lev_estimate_trip(model, t, &eo[a], fr, nf,
+            int st = lev_estimate_trip(model, t, &eo[a], route ? &pattern : NULL,
+                                       fr, nf,
                                        &pts[(i * 2 + (size_t)a) * (size_t)nf],
                                        a == 0 ? series : NULL, a == 0 ? rest : NULL,
                                        &err);
@@ -333,6 +357,8 @@ int cmd_estimate(int argc, char **argv)
            "band 10-90 %% holds\n", n - failed, n);
     printf("%-12s %9s %9s %9s %9s %12s\n", "point", "adapted", "model",
            "adapted", "model", "the truth");
+    double o_med[AT_MAX][2], o_p90[AT_MAX][2];
+    size_t o_in[AT_MAX], o_n[AT_MAX];
     for (int k = 0; k < nf; k++) {
         double med[2], p90[2];
         size_t cnt = 0, inside = 0, judged = 0;
@@ -350,6 +376,12 @@ int cmd_estimate(int argc, char **argv)
             }
             abs_stats(col, m, work, &med[a], &p90[a], &cnt);
         }
+        o_med[k][0] = med[0];
+        o_med[k][1] = med[1];
+        o_p90[k][0] = p90[0];
+        o_p90[k][1] = p90[1];
+        o_in[k] = inside;
+        o_n[k] = judged;
         char label[32];
         snprintf(label, sizeof label, "at %.0f %%", 100.0 * fr[k]);
         printf("%-12s %9.1f %9.1f %9.1f %9.1f %7zu of %zu\n", label, med[0],
@@ -359,6 +391,50 @@ int cmd_estimate(int argc, char **argv)
         printf("replay: %.0f ns per sample (one model step for the route, one "
                "for the estimator, the update)\n", 1e9 * secs / (double)samples);
 
+    if (json) {
+        cli_out jo;
+        if (cli_out_open(&jo, json)) {
+            rc = EXIT_OUTPUT;
+            goto done;
+        }
+        FILE *f = jo.f;
+        fputs("{\n  \"vehicle\": ", f);
+        cli_json_string(f, veh.name);
+        fprintf(f, ",\n  \"trips\": %zu,\n  \"replayed\": %zu,\n  \"window_s\": ",
+                n, n - failed);
+        cli_put_g10(f, window_s);
+        fputs(",\n  \"forgetting\": ", f);
+        cli_put_g10(f, forgetting);
+        fputs(",\n  \"ns_per_sample\": ", f);
+        if (samples && secs > 0.0)
+            cli_put_g10(f, 1e9 * secs / (double)samples);
+        else
+            fputs("null", f);
+        fputs(",\n  \"points\": [\n", f);
+        for (int k = 0; k < nf; k++) {
+            fputs("    {\"fraction\": ", f);
+            cli_put_g10(f, fr[k]);
+            const char *names[4] = {"median_abs_error_adapted_pct",
+                                    "median_abs_error_model_pct",
+                                    "p90_abs_error_adapted_pct",
+                                    "p90_abs_error_model_pct"};
+            double vals[4] = {o_med[k][0], o_med[k][1], o_p90[k][0], o_p90[k][1]};
+            for (int q = 0; q < 4; q++) {
+                fprintf(f, ", \"%s\": ", names[q]);
+                if (isfinite(vals[q]))
+                    cli_put_g10(f, vals[q]);
+                else
+                    fputs("null", f);
+            }
+            fprintf(f, ", \"inside_band\": %zu, \"judged\": %zu}%s\n", o_in[k],
+                    o_n[k], k + 1 < nf ? "," : "");
+        }
+        fputs("  ]\n}\n", f);
+        if (cli_out_close(&jo)) {
+            rc = EXIT_OUTPUT;
+            goto done;
+        }
+    }
     if (points_out) {
         cli_out po;
         if (cli_out_open(&po, points_out)) {
@@ -389,6 +465,7 @@ int cmd_estimate(int argc, char **argv)
     }
     rc = failed ? EXIT_INPUT : EXIT_OK_;
 done:
+    lev_route_free(&pattern);
     if (so_open)
         cli_out_abort(&so);
     for (size_t i = 0; trips && i < n; i++)

@@ -63,8 +63,8 @@ void plot_draw_estimate(plot_ctx *c, const plot_input *in)
         goto done;
     }
     if (lev_model_init(m, in->veh, &err) ||
-        lev_estimate_trip(m, tr, &o_on, fr, 1, &p_on, on, rest, &err) ||
-        lev_estimate_trip(m, tr, &o_off, fr, 1, &p_off, off, NULL, &err)) {
+        lev_estimate_trip(m, tr, &o_on, NULL, fr, 1, &p_on, on, rest, &err) ||
+        lev_estimate_trip(m, tr, &o_off, NULL, fr, 1, &p_off, off, NULL, &err)) {
         char msg[1200];
         snprintf(msg, sizeof msg, "levsim: the estimator could not replay the "
                  "trip: %s", err.message);

@@ -470,6 +470,7 @@ void lev_estimator_query(const lev_estimator *e, const lev_route *r,
     for (int k = 0; k < 3; k++) {
         out->range_km[k] = NAN;
         out->e_route_J[k] = NAN;
+        out->range_pattern_km[k] = NAN;
     }
     out->route_left_m = NAN;
     if (out->wh_per_km_recent > 0.0) {
@@ -508,8 +509,31 @@ void lev_estimator_query(const lev_estimator *e, const lev_route *r,
     }
 }
 
+void lev_estimator_range_on(const lev_estimator *e, const lev_route *r,
+                            double range_km[3])
+{
+    for (int k = 0; k < 3; k++)
+        range_km[k] = NAN;
+    if (!e || !r || r->n < 2 || !(r->distance_m[r->n - 1] > 1.0))
+        return;
+    size_t last = r->n - 1;
+    double x0 = e->source == 1 ? r->e_chem_J[last] : r->e_battery_J[last];
+    double mean, sd;
+    predict(e, x0, r->time_s[last], &mean, &sd);
+    lev_estimate q;
+    lev_estimator_query(e, NULL, &q);
+    if (!(mean > 0.0))
+        return;
+    double km_per_J = (r->distance_m[last] / 1000.0) / mean;
+    range_km[LEV_EST_P50] = q.e_available_J * km_per_J;
+    double rel = sd / mean;
+    range_km[LEV_EST_P10] = range_km[LEV_EST_P50] / (1.0 + Z90 * rel);
+    range_km[LEV_EST_P90] = range_km[LEV_EST_P50] / fmax(1.0 - Z90 * rel, 0.05);
+}
+
 int lev_estimate_trip(const lev_model *m, const lev_trip *t,
-                      const lev_estimator_options *o, const double *fractions,
+                      const lev_estimator_options *o, const lev_route *pattern,
+                      const double *fractions,
                       int nf, lev_estimate_point *points, lev_estimate *series,
                       double *rest_meas_J, lev_error *err)
 {
@@ -596,8 +620,10 @@ int lev_estimate_trip(const lev_model *m, const lev_trip *t,
         lev_estimate est;
         if (series || (next < nf && (double)i >= fractions[next] * (double)(n - 1)))
             lev_estimator_query(e, &route, &est);
-        if (series)
+        if (series) {
+            lev_estimator_range_on(e, pattern, est.range_pattern_km);
             series[i] = est;
+        }
         if (rest_meas_J)
             rest_meas_J[i] = vi ? rest[i]
                                 : chem_at(e, t->soc[i]) - chem_at(e, t->soc[n - 1]);

@@ -84,9 +84,19 @@ static void same_car(const lev_vehicle *v, const lev_model *m, const lev_cycle *
     lev_estimate *series = malloc(c->n * sizeof *series);
     double *rest = malloc(c->n * sizeof *rest);
     lev_error err;
-    int rc = lev_estimate_trip(m, &t, NULL, fr, 3, p, series, rest, &err);
+    lev_route pat;
+    CHECK(lev_route_prepare(m, c, 0.9, &pat, &err) == LEV_OK);
+    int rc = lev_estimate_trip(m, &t, NULL, &pat, fr, 3, p, series, rest, &err);
     CHECK_(rc == LEV_OK, "%s", err.message);
     if (!rc) {
+        /* the range driving the pattern: the energy left over the pattern's
+         * energy per km (a = 1, b = 0 here) */
+        const lev_estimate *z = &series[c->n - 1];
+        double per_km = pat.e_battery_J[pat.n - 1] / (pat.distance_m[pat.n - 1] / 1000.0);
+        CHECK_REL(z->range_pattern_km[LEV_EST_P50], z->e_available_J / per_km, 0.02);
+        CHECK(z->range_pattern_km[LEV_EST_P10] < z->range_pattern_km[LEV_EST_P50] &&
+              z->range_pattern_km[LEV_EST_P50] < z->range_pattern_km[LEV_EST_P90]);
+        CHECK(isnan(series[0].range_pattern_km[1]) || series[0].range_pattern_km[1] > 0.0);
         for (int k = 0; k < 3; k++) {
             /* the model is the car: the prediction is the truth, to the
              * step's rounding of the SOC read from the first voltage */
@@ -110,6 +120,7 @@ static void same_car(const lev_vehicle *v, const lev_model *m, const lev_cycle *
                                                      lev_table1_eval(&v->battery_ocv, 0.7, NULL)),
                    0.02);
     }
+    lev_route_free(&pat);
     free(series);
     free(rest);
     lev_trip_free(&t);
@@ -129,8 +140,8 @@ static void extra_load(const lev_vehicle *v, const lev_model *m, const lev_cycle
     off = on;
     off.adapt = 0;
     lev_error err;
-    CHECK(lev_estimate_trip(m, &t, &on, fr, 1, &pa, series, NULL, &err) == LEV_OK);
-    CHECK(lev_estimate_trip(m, &t, &off, fr, 1, &pm, NULL, NULL, &err) == LEV_OK);
+    CHECK(lev_estimate_trip(m, &t, &on, NULL, fr, 1, &pa, series, NULL, &err) == LEV_OK);
+    CHECK(lev_estimate_trip(m, &t, &off, NULL, fr, 1, &pm, NULL, NULL, &err) == LEV_OK);
     /* the model alone misses the load over the rest: 400 W for 2 700 s */
     CHECK_(pm.error_pct < -4.0, "model alone %.2f %%", pm.error_pct);
     CHECK_(fabs(pa.error_pct) < 0.5 * fabs(pm.error_pct),
@@ -159,7 +170,7 @@ static void available(const lev_vehicle *v, const lev_model *m, const lev_cycle 
     double fr[1] = {0.5};
     lev_estimate_point p;
     lev_error err;
-    int rc = lev_estimate_trip(m, &t, NULL, fr, 1, &p, series, NULL, &err);
+    int rc = lev_estimate_trip(m, &t, NULL, NULL, fr, 1, &p, series, NULL, &err);
     CHECK_(rc == LEV_OK, "%s", err.message);
     if (!rc) {
         const lev_estimate *e = &series[n - 1];
@@ -228,12 +239,12 @@ static void refusals(const lev_model *m)
     lev_cycle_builtin("ECE15", 1.0, &t.cycle, &err);
     double fr[2] = {0.5, 0.25};
     lev_estimate_point p[2];
-    CHECK(lev_estimate_trip(m, &t, NULL, fr, 1, p, NULL, NULL, &err) == LEV_E_INVALID);
+    CHECK(lev_estimate_trip(m, &t, NULL, NULL, fr, 1, p, NULL, NULL, &err) == LEV_E_INVALID);
     CHECK(strstr(err.message, "nothing to judge") != NULL);
     t.soc = calloc(t.cycle.n, sizeof *t.soc);
     for (size_t i = 0; i < t.cycle.n; i++)
         t.soc[i] = 0.9;
-    CHECK(lev_estimate_trip(m, &t, NULL, fr, 2, p, NULL, NULL, &err) == LEV_E_INVALID);
+    CHECK(lev_estimate_trip(m, &t, NULL, NULL, fr, 2, p, NULL, NULL, &err) == LEV_E_INVALID);
     CHECK(strstr(err.message, "must increase") != NULL);
     lev_trip_free(&t);
 }

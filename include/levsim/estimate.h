@@ -121,6 +121,9 @@ typedef struct lev_estimate {
     double wh_per_km_recent;     /* over the last windows (0: none yet)    */
     double range_km[3];          /* driving as so far, 10/50/90 %; NAN
                                     before the first window with distance  */
+    double range_pattern_km[3];  /* driving the pattern lev_estimate_trip
+                                    was given from now on (NAN without one;
+                                    lev_estimator_range_on)                */
     double route_left_m;         /* of the route; NAN without one          */
     double e_route_J[3];         /* the rest of the route, 10/50/90 %      */
     int windows;                 /* adaptation windows so far              */
@@ -132,6 +135,12 @@ typedef struct lev_estimate {
  * The position on the route is the distance driven so far. */
 void lev_estimator_query(const lev_estimator *e, const lev_route *r,
                          lev_estimate *out);
+
+/* The range to the SOC floor driving a given pattern from now on (a named
+ * cycle, repeated: its energy per km as the model gives it, a * E_m + b t
+ * as learnt), 10/50/90 %; NAN for a pattern without distance. */
+void lev_estimator_range_on(const lev_estimator *e, const lev_route *pattern,
+                            double range_km[3]);
 
 /* ---- replaying a logged trip ------------------------------------------ */
 
@@ -152,10 +161,13 @@ typedef struct lev_estimate_point {
  * the trip's speed profile as the route; the estimate at every sample into
  * series and the energy the log measured from each sample to its end into
  * rest_meas_J (t->cycle.n entries each, either may be NULL) and, at each of
- * the nf fractions (0 < f < 1, increasing), a point into points.  LEV_E_INVALID for a trip that carries
+ * the nf fractions (0 < f < 1, increasing), a point into points.  With a
+ * pattern (a named cycle's lev_route, or NULL) the series also carries the
+ * range driving that pattern from each sample on.  LEV_E_INVALID for a trip that carries
  * neither V*I nor SOC (nothing to judge against). */
 int lev_estimate_trip(const lev_model *m, const lev_trip *t,
-                      const lev_estimator_options *o, const double *fractions,
+                      const lev_estimator_options *o, const lev_route *pattern,
+                      const double *fractions,
                       int nf, lev_estimate_point *points, lev_estimate *series,
                       double *rest_meas_J, lev_error *err);
 
