@@ -271,32 +271,11 @@ int cmd_eco(int argc, char **argv)
         cli_json_string(f, c.name);
         fputs(",\n", f);
         jnum(f, "time_budget", eo.time_budget, 1);
-        jnum(f, "time_orig_s", r->time_orig_s, 1);
-        jnum(f, "time_eco_s", r->time_eco_s, 1);
-        jnum(f, "distance_orig_km", a->distance_m / 1000.0, 1);
-        jnum(f, "distance_eco_km", b->distance_m / 1000.0, 1);
-        jnum(f, "energy_orig_kWh", a->e_battery_J / 3.6e6, 1);
-        jnum(f, "energy_eco_kWh", b->e_battery_J / 3.6e6, 1);
-        jnum(f, "saving_pct", saving, 1);
-        jnum(f, "wh_per_km_orig", a->battery_Wh_per_km, 1);
-        jnum(f, "wh_per_km_eco", b->battery_Wh_per_km, 1);
-        static const char *const KEYS[] = {"aero", "roll", "grade", "friction",
-                                           "motor_loss", "battery_loss",
-                                           "driveline_loss", "aux"};
-        double f0[8], f1[8];
-        flows_of(r, 0, f0);
-        flows_of(r, 1, f1);
-        for (int k = 0; k < 8; k++) {
-            char key[64];
-            snprintf(key, sizeof key, "%s_orig_Wh", KEYS[k]);
-            jnum(f, key, f0[k] / 3600.0, 1);
-            snprintf(key, sizeof key, "%s_eco_Wh", KEYS[k]);
-            jnum(f, key, f1[k] / 3600.0, 1);
-        }
-        jnum(f, "parts", r->nseg, 1);
-        jnum(f, "stops", r->stops, 1);
-        jnum(f, "lambda_J_per_s", r->lambda_J_per_s, 1);
-        jnum(f, "energy_dp_kWh", r->e_dp_J / 3.6e6, 0);
+        int nk = lev_eco_key_count();
+        double vals[64];
+        lev_eco_values(r, vals, nk < 64 ? nk : 64);
+        for (int k = 0; k < nk && k < 64; k++)
+            jnum(f, lev_eco_key(k), vals[k], k + 1 < nk);
         fputs("}\n", f);
         if (cli_out_close(&o)) {
             rc = EXIT_OUTPUT;

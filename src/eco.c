@@ -49,6 +49,60 @@ int lev_eco_options_check(const lev_eco_options *o, lev_error *err)
     return LEV_OK;
 }
 
+static const char *const ECO_KEYS[] = {
+    "time_orig_s", "time_eco_s", "time_limit_s", "distance_orig_km",
+    "distance_eco_km", "energy_orig_kWh", "energy_eco_kWh", "saving_pct",
+    "wh_per_km_orig", "wh_per_km_eco", "aero_orig_Wh", "aero_eco_Wh",
+    "roll_orig_Wh", "roll_eco_Wh", "grade_orig_Wh", "grade_eco_Wh",
+    "friction_orig_Wh", "friction_eco_Wh", "motor_loss_orig_Wh",
+    "motor_loss_eco_Wh", "battery_loss_orig_Wh", "battery_loss_eco_Wh",
+    "driveline_loss_orig_Wh", "driveline_loss_eco_Wh", "aux_orig_Wh",
+    "aux_eco_Wh", "parts", "stops", "kept", "lambda_J_per_s",
+    "energy_dp_kWh", "dp_seconds"};
+
+int lev_eco_key_count(void)
+{
+    return (int)(sizeof ECO_KEYS / sizeof *ECO_KEYS);
+}
+
+const char *lev_eco_key(int i)
+{
+    return i >= 0 && i < lev_eco_key_count() ? ECO_KEYS[i] : NULL;
+}
+
+int lev_eco_values(const lev_eco_result *r, double *vals, int n)
+{
+    const lev_summary *a = &r->orig_sum, *b = &r->eco_sum;
+    double e0 = a->e_battery_J, e1 = b->e_battery_J;
+    const double v[] = {
+        r->time_orig_s, r->time_eco_s, r->time_limit_s, a->distance_m / 1000.0,
+        b->distance_m / 1000.0, e0 / 3.6e6, e1 / 3.6e6,
+        e0 > 0.0 ? 100.0 * (e0 - e1) / e0 : NAN, a->battery_Wh_per_km,
+        b->battery_Wh_per_km, r->aero_J[0] / 3600.0, r->aero_J[1] / 3600.0,
+        r->roll_J[0] / 3600.0, r->roll_J[1] / 3600.0, r->grade_J[0] / 3600.0,
+        r->grade_J[1] / 3600.0, r->friction_J[0] / 3600.0,
+        r->friction_J[1] / 3600.0, r->motor_loss_J[0] / 3600.0,
+        r->motor_loss_J[1] / 3600.0, r->battery_loss_J[0] / 3600.0,
+        r->battery_loss_J[1] / 3600.0, r->driveline_loss_J[0] / 3600.0,
+        r->driveline_loss_J[1] / 3600.0, r->aux_J[0] / 3600.0,
+        r->aux_J[1] / 3600.0, (double)r->nseg, (double)r->stops,
+        (double)r->kept, r->lambda_J_per_s, r->e_dp_J / 3.6e6, r->dp_seconds};
+    int k = 0;
+    for (; k < n && k < (int)(sizeof v / sizeof *v); k++)
+        vals[k] = v[k];
+    return k;
+}
+
+size_t lev_eco_result_size(void)
+{
+    return sizeof(lev_eco_result);
+}
+
+const lev_cycle *lev_eco_profile(const lev_eco_result *r)
+{
+    return r ? &r->eco : NULL;
+}
+
 void lev_eco_free(lev_eco_result *r)
 {
     if (r)

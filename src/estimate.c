@@ -1,5 +1,6 @@
 /* The streaming estimator of levsim/estimate.h (docs/estimate.md). */
 #include "internal.h"
+#include "levsim/eco.h"
 #include "levsim/estimate.h"
 
 #include <math.h>
@@ -58,6 +59,19 @@ void lev_est_sample_init(lev_est_sample *s, double dt_s, double speed_mps)
     s->current_A = NAN;
     s->voltage_V = NAN;
     s->soc = NAN;
+}
+
+size_t lev_estimate_struct_size(int which)
+{
+    switch (which) {
+    case 0: return sizeof(lev_estimator_options);
+    case 1: return sizeof(lev_est_sample);
+    case 2: return sizeof(lev_estimate);
+    case 3: return sizeof(lev_route);
+    case 4: return sizeof(lev_estimate_point);
+    case 5: return sizeof(lev_eco_options);
+    default: return 0;
+    }
 }
 
 size_t lev_estimator_size(void)

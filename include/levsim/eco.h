@@ -97,6 +97,19 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
 
 void lev_eco_free(lev_eco_result *r);
 
+/* The result's figures by name, as levsim eco --json writes them (units in
+ * the names): lev_eco_key(i) for i < lev_eco_key_count(); lev_eco_values
+ * fills vals[0 .. n) in that order (NAN where there is no number) and
+ * returns how many it filled. */
+int lev_eco_key_count(void);
+const char *lev_eco_key(int i);
+int lev_eco_values(const lev_eco_result *r, double *vals, int n);
+
+/* For callers that do not declare lev_eco_result (bindings): its size, and
+ * its eco profile. */
+size_t lev_eco_result_size(void);
+const lev_cycle *lev_eco_profile(const lev_eco_result *r);
+
 #if defined(__GNUC__)
 #pragma GCC visibility pop
 #endif

@@ -142,6 +142,12 @@ void lev_estimator_query(const lev_estimator *e, const lev_route *r,
 void lev_estimator_range_on(const lev_estimator *e, const lev_route *pattern,
                             double range_km[3]);
 
+/* Sizes of this header's structs in the library's build, for bindings
+ * that declare them: 0 lev_estimator_options, 1 lev_est_sample, 2
+ * lev_estimate, 3 lev_route, 4 lev_estimate_point, 5 lev_eco_options
+ * (levsim/eco.h); 0 for another index. */
+size_t lev_estimate_struct_size(int which);
+
 /* ---- replaying a logged trip ------------------------------------------ */
 
 /* At fraction f of a trip's samples: the rest of the trip predicted from

@@ -32,7 +32,7 @@ __all__ = [
     "UnknownName", "Depleted", "OutOfRange", "AbiMismatch",
     "Vehicle", "Cycle", "Result", "Stepper", "run", "validate", "sweep",
     "SweepResult", "range_test", "RangeResult", "fit", "FitResult",
-    "presets", "cycles",
+    "presets", "cycles", "Estimator", "Route", "eco", "EcoResult", "ECO_KEYS",
     "version", "STEP_DTYPE", "SUMMARY_KEYS",
 ]
 
@@ -956,3 +956,155 @@ def fit(vehicle, logs, params, mapping=None, metric=None, aggregate="rms",
                      objective=float(figs[4]), evaluations=int(figs[5]),
                      converged=bool(figs[6]), trips=trips,
                      metric=metric or "soc-final", aggregate=aggregate)
+
+
+# ---- on board: the estimator and eco-driving (docs/estimate.md, eco.md) --------
+
+_EST_OPTION_NAMES = ("adapt", "window_s", "forgetting", "prior_scale_sd",
+                     "prior_load_sd_W", "model_error", "min_windows")
+
+
+class Route:
+    """A speed profile the estimator can look ahead on (lev_route_prepare):
+    Route(vehicle, cycle) with a Vehicle (or preset) and a Cycle (or name)."""
+
+    def __init__(self, vehicle, cycle, soc0=1.0, dt=1.0):
+        v = vehicle if isinstance(vehicle, Vehicle) else Vehicle(vehicle)
+        c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
+        self._r = ffi.new("lev_route *")
+        err = _err()
+        _check(lib.lev_route_prepare(ffi.cast("lev_model *", v._model()), c._c,
+                                     float(soc0), self._r, err), err)
+        self._keep = (v, c)
+
+    def __del__(self):
+        r = getattr(self, "_r", None)
+        if r is not None:
+            lib.lev_route_free(r)
+
+    def __len__(self):
+        return int(self._r.n)
+
+
+def _estimate_dict(q):
+    d = {k: getattr(q, k) for k in ("time_s", "distance_m", "soc", "soc_sd", "scale",
+                                    "load_W", "scale_sd", "load_sd_W", "e_used_J",
+                                    "e_model_J", "e_available_J", "wh_per_km_recent",
+                                    "route_left_m", "windows")}
+    d["converged"] = bool(q.converged)
+    d["energy_source"] = ("model", "soc", "vi")[q.energy_source]
+    for k in ("range_km", "range_pattern_km", "e_route_J"):
+        d[k] = tuple(getattr(q, k)[i] for i in range(3))
+    for k, x in d.items():
+        if isinstance(x, float) and x != x:
+            d[k] = None
+    return d
+
+
+class Estimator:
+    """The on-board estimator (lev_estimator, a fixed-size state): e =
+    Estimator("changchun", soc0=0.9); e.update(dt, speed_mps, current_A=...,
+    voltage_V=..., soc=..., grade_rad=..., ambient_C=..., aux_W=...) for
+    every sample (what the car does not measure, leave out); e.query(route)
+    gives the SOC, the learnt scale and load, the energy used and left,
+    the range as driven so far and, with a Route, the energy of its rest
+    (10/50/90 % tuples), as a dict.  Options as lev_estimator_options:
+    adapt, window_s, forgetting, prior_scale_sd, prior_load_sd_W,
+    model_error, min_windows."""
+
+    def __init__(self, vehicle="quadricycle", soc0=None, set=None, **options):
+        self.vehicle = vehicle if isinstance(vehicle, Vehicle) and not set \
+            else Vehicle(vehicle, set=set)
+        self._model = self.vehicle._model()
+        o = ffi.new("lev_estimator_options *")
+        lib.lev_estimator_options_default(o)
+        for k, x in options.items():
+            if k not in _EST_OPTION_NAMES:
+                raise TypeError("Estimator(): unknown option %r (known: %s)"
+                                % (k, ", ".join(_EST_OPTION_NAMES)))
+            setattr(o, k, int(x) if k in ("adapt", "min_windows") else float(x))
+        self._size = lib.lev_estimator_size()
+        self._buf = ffi.new("char[]", self._size)
+        self._e = ffi.cast("lev_estimator *", self._buf)
+        err = _err()
+        _check(lib.lev_estimator_init(self._e, self._size,
+                                      ffi.cast("lev_model *", self._model), o,
+                                      float("nan") if soc0 is None else float(soc0),
+                                      err), err)
+        self._s = ffi.new("lev_est_sample *")
+        self._q = ffi.new("lev_estimate *")
+
+    def update(self, dt, speed_mps, grade_rad=None, ambient_C=None, aux_W=None,
+               current_A=None, voltage_V=None, soc=None):
+        lib.lev_est_sample_init(self._s, float(dt), float(speed_mps))
+        for k, x in (("grade_rad", grade_rad), ("ambient_C", ambient_C),
+                     ("aux_W", aux_W), ("current_A", current_A),
+                     ("voltage_V", voltage_V), ("soc", soc)):
+            if x is not None:
+                setattr(self._s, k, float(x))
+        err = _err()
+        _check(lib.lev_estimator_update(self._e, self._s, err), err)
+
+    def query(self, route=None):
+        lib.lev_estimator_query(self._e, route._r if route is not None else ffi.NULL,
+                                self._q)
+        return _estimate_dict(self._q)
+
+    def range_on(self, pattern):
+        """The range (10/50/90 %, km) driving `pattern` (a Route) from now on."""
+        out = ffi.new("double[3]")
+        lib.lev_estimator_range_on(self._e, pattern._r, out)
+        return tuple(None if out[i] != out[i] else out[i] for i in range(3))
+
+
+ECO_KEYS = tuple(_text(lib.lev_eco_key(i)) for i in range(lib.lev_eco_key_count()))
+
+
+class EcoResult:
+    """levsim.eco's answer: .summary (the keys of levsim eco --json) and
+    .profile (the eco profile as a Cycle, which levsim.run drives)."""
+
+    def __init__(self, summary, profile):
+        self.summary = summary
+        self.profile = profile
+
+    def __repr__(self):
+        s = self.summary
+        return "levsim.EcoResult(%.4f kWh instead of %.4f: %.1f %% less, %+.0f s)" % (
+            s["energy_eco_kWh"], s["energy_orig_kWh"], s["saving_pct"] or 0.0,
+            s["time_eco_s"] - s["time_orig_s"])
+
+
+def eco(vehicle="quadricycle", cycle="ECE15", time_budget=1.05, soc0=1.0, dt=1.0,
+        set=None, **options):
+    """The eco profile of `cycle` for `vehicle` within `time_budget` times
+    the original's time (lev_eco; options as lev_eco_options: stop_min_s,
+    ds_m, dv_mps, accel_max_mps2, decel_max_mps2)."""
+    v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
+    c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
+    o = ffi.new("lev_eco_options *")
+    lib.lev_eco_options_default(o)
+    o.time_budget = float(time_budget)
+    o.soc0 = float(soc0)
+    for k, x in options.items():
+        if k not in ("stop_min_s", "ds_m", "dv_mps", "accel_max_mps2", "decel_max_mps2"):
+            raise TypeError("eco(): unknown option %r" % (k,))
+        setattr(o, k, float(x))
+    buf = ffi.new("char[]", lib.lev_eco_result_size())
+    err = _err()
+    _check(lib.lev_eco(ffi.cast("lev_model *", v._model()), c._c, o, buf, err), err)
+    try:
+        n = len(ECO_KEYS)
+        vals = np.empty(n)
+        lib.lev_eco_values(buf, ffi.from_buffer("double[]", vals), n)
+        summary = {"vehicle": v.name, "cycle": c.name, "time_budget": float(time_budget)}
+        for k, x in zip(ECO_KEYS, vals.tolist()):
+            summary[k] = None if x != x else x
+        prof = lib.lev_eco_profile(buf)
+        speed = np.frombuffer(ffi.buffer(prof.speed_mps, prof.n * 8), dtype=float).copy()
+        profile = Cycle(time_s=np.arange(prof.n) * prof.dt_s, speed_mps=speed,
+                        dt=prof.dt_s, name=_text(prof.name))
+    finally:
+        lib.lev_eco_free(buf)
+    return EcoResult(summary, profile)
+

@@ -150,6 +150,64 @@ int lev_fit_logs(const lev_vehicle *v, const char *const *logs, size_t n,
 int lev_step_field_count(void);
 int lev_step_field(int index, const char **name, size_t *offset,
                    int *is_unsigned);
+
+typedef struct lev_estimator_options {
+    int adapt;
+    double window_s, forgetting, prior_scale_sd, prior_load_sd_W, model_error;
+    int min_windows;
+} lev_estimator_options;
+typedef struct lev_est_sample {
+    double dt_s, speed_mps, grade_rad, ambient_C, aux_W, current_A, voltage_V,
+        soc;
+} lev_est_sample;
+typedef struct lev_route {
+    size_t n;
+    double *distance_m;
+    double *time_s;
+    double *e_battery_J;
+    double *e_chem_J;
+} lev_route;
+typedef struct lev_estimate {
+    double time_s, distance_m, soc, soc_sd, scale, load_W, scale_sd, load_sd_W;
+    double e_used_J, e_model_J, e_available_J, wh_per_km_recent;
+    double range_km[3];
+    double range_pattern_km[3];
+    double route_left_m;
+    double e_route_J[3];
+    int windows, converged, energy_source;
+} lev_estimate;
+typedef struct lev_estimator lev_estimator;
+void lev_estimator_options_default(lev_estimator_options *o);
+void lev_est_sample_init(lev_est_sample *s, double dt_s, double speed_mps);
+int lev_route_prepare(const lev_model *m, const lev_cycle *c, double soc0,
+                      lev_route *r, lev_error *err);
+void lev_route_free(lev_route *r);
+size_t lev_estimator_size(void);
+int lev_estimator_init(lev_estimator *e, size_t size, const lev_model *m,
+                       const lev_estimator_options *o, double soc0,
+                       lev_error *err);
+int lev_estimator_update(lev_estimator *e, const lev_est_sample *s,
+                         lev_error *err);
+void lev_estimator_query(const lev_estimator *e, const lev_route *r,
+                         lev_estimate *out);
+void lev_estimator_range_on(const lev_estimator *e, const lev_route *pattern,
+                            double range_km[3]);
+size_t lev_estimate_struct_size(int which);
+
+typedef struct lev_eco_options {
+    double time_budget, stop_min_s, ds_m, dv_mps, accel_max_mps2,
+        decel_max_mps2, soc0;
+} lev_eco_options;
+void lev_eco_options_default(lev_eco_options *o);
+int lev_eco_options_check(const lev_eco_options *o, lev_error *err);
+int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
+            void *r, lev_error *err);
+void lev_eco_free(void *r);
+int lev_eco_key_count(void);
+const char *lev_eco_key(int i);
+int lev_eco_values(const void *r, double *vals, int n);
+size_t lev_eco_result_size(void);
+const lev_cycle *lev_eco_profile(const void *r);
 """
 
 ffi = cffi.FFI()
@@ -188,6 +246,10 @@ ABI = lib.lev_abi_library()
 ABI_VERSION = 1
 _DECLARED = {"error": "lev_error", "cycle": "lev_cycle",
              "run_options": "lev_run_options", "key_info": "lev_key_info"}
+# the structs of levsim/estimate.h and levsim/eco.h, by
+# lev_estimate_struct_size's index
+_ESTIMATE_DECLARED = ("lev_estimator_options", "lev_est_sample", "lev_estimate",
+                      "lev_route", None, "lev_eco_options")
 
 
 def abi_problems():
@@ -200,4 +262,8 @@ def abi_problems():
         if getattr(ABI, field) != ffi.sizeof(ctype):
             out.append("%s: %d bytes in the library, %d here"
                        % (ctype, getattr(ABI, field), ffi.sizeof(ctype)))
+    for which, ctype in enumerate(_ESTIMATE_DECLARED):
+        if ctype and lib.lev_estimate_struct_size(which) != ffi.sizeof(ctype):
+            out.append("%s: %d bytes in the library, %d here"
+                       % (ctype, lib.lev_estimate_struct_size(which), ffi.sizeof(ctype)))
     return out

@@ -336,3 +336,53 @@ def test_review_fixes(tmp_path, monkeypatch):
     assert s.best(aggregate="max")[0]["aux.power_W"] in (100.0, 300.0)
     with pytest.raises(TypeError):
         levsim.Cycle("ECE15", grade_rad=[0.0])
+
+
+def test_eco_equals_cli_and_replays(tmp_path):
+    """levsim.eco is levsim eco: the same figures; its profile run again
+    gives the energy it reports."""
+    r = levsim.eco("changchun", "UDDS", time_budget=1.05)
+    out = tmp_path / "eco.json"
+    subprocess.run([LEVSIM_CLI, "eco", "--vehicle", "changchun", "--cycle", "UDDS",
+                    "--time-budget", "1.05", "--json", str(out), "--quiet"], check=True)
+    cli = json.loads(out.read_text())
+    for k in levsim.ECO_KEYS:
+        if k == "dp_seconds":  # a timing
+            continue
+        assert math.isclose(r.summary[k], cli[k], rel_tol=1e-9, abs_tol=1e-9), k
+    again = levsim.run("changchun", r.profile).summary["battery_energy_kWh"]
+    assert math.isclose(again, r.summary["energy_eco_kWh"], rel_tol=1e-12)
+    assert r.summary["energy_eco_kWh"] < r.summary["energy_orig_kWh"]
+    with pytest.raises(levsim.Error) as e:
+        levsim.eco("changchun", "UDDS", time_budget=0.9)
+    assert "faster than the original" in e.value.message
+
+
+def test_estimator_on_the_models_own_trip():
+    """Fed the model's own current and voltage, the estimator learns
+    nothing (scale 1, load 0), counts the energy as the samples give it and
+    keeps the SOC near the model's."""
+    c = levsim.Cycle("WLTC_CLASS3B")
+    run = levsim.run("changchun", c, soc0=0.9)
+    s = run.steps
+    e = levsim.Estimator("changchun", soc0=0.9)
+    used = 0.0
+    for i in range(len(s)):
+        e.update(1.0, s["speed_mps"][i], current_A=s["current_A"][i],
+                 voltage_V=s["voltage_V"][i])
+        if i:
+            used += s["current_A"][i] * s["voltage_V"][i]
+    rt = levsim.Route("changchun", c, soc0=0.9)
+    q = e.query(rt)
+    assert math.isclose(q["e_used_J"], used, rel_tol=1e-9)
+    assert abs(q["scale"] - 1.0) < 0.02 and abs(q["load_W"]) < 30.0
+    assert abs(q["soc"] - s["soc"][-1]) < 0.01
+    assert q["converged"] and q["energy_source"] == "vi"
+    assert q["route_left_m"] == 0.0 and abs(q["e_route_J"][1]) < 1e3
+    lo, mid, hi = e.range_on(rt)
+    assert lo < mid < hi
+    with pytest.raises(levsim.Error) as err:
+        levsim.Estimator("changchun", forgetting=0.0)
+    assert "forgetting" in err.value.message
+    with pytest.raises(TypeError):
+        levsim.Estimator("changchun", nonsense=1)
