@@ -25,8 +25,8 @@ int cli_log_read_clean(const char *path, const char *mapping_file,
     int rc = cli_log_mapping(mapping_file, columns, &m, err);
     if (!rc)
         rc = cli_note_input(path, err);
-    if (!rc)
-        rc = lev_log_load(path, &m, raw, err);
+    if (!rc) /* "-": standard input */
+        rc = lev_log_load(strcmp(path, "-") == 0 ? "/dev/stdin" : path, &m, raw, err);
     if (!rc)
         rc = lev_log_clean(raw, co, clean, rep, err);
     return rc;

@@ -67,13 +67,28 @@ size_t vc_load_trips(char **paths, size_t n, const lev_log_mapping *m,
         }
         return 0;
     }
-    for (size_t i = 0; i < n; i++) {
+    /* "-" is standard input, read once */
+    const char **use = calloc(n ? n : 1, sizeof *use);
+    int dashes = 0;
+    for (size_t i = 0; use && i < n; i++) {
         status[i] = cli_note_input(paths[i], &errs[i]);
+        use[i] = paths[i];
+        if (strcmp(paths[i], "-") == 0) {
+            use[i] = "/dev/stdin";
+            if (dashes++ && !status[i]) {
+                lev_error_clear(&errs[i]);
+                snprintf(errs[i].message, sizeof errs[i].message,
+                         "-: standard input is given twice: it can be read once");
+                status[i] = LEV_E_INVALID;
+            }
+        }
         skip[i] = status[i] != LEV_OK;
     }
-    size_t ok = lev_trips_load((const char *const *)paths, n, skip, m, o,
-                               nthreads, trips, status, errs,
-                               n > 4 ? vc_progress : NULL, "reading logs");
+    size_t ok = use ? lev_trips_load(use, n, skip, m, o, nthreads, trips, status,
+                                     errs, n > 4 ? vc_progress : NULL,
+                                     "reading logs")
+                    : 0;
+    free(use);
     free(skip);
     return ok;
 }

@@ -159,6 +159,11 @@ awk 'BEGIN { print "time_s,speed_kmh,soc_pct"; for (i = 0; i <= 20; i++) printf 
 expect 0 "" -- "$LEVSIM" validate --quiet=no --no-grade=yes "$D/eqlog.csv"
 check "--flag=value before a log: the log is read, not taken as the value" \
   sh -c "'$LEVSIM' validate --quiet=no '$D/eqlog.csv' | grep -q 'overall (1 of 1 trips)'"
+"$LEVSIM" validate --vehicle twizy - < "$D/eqlog.csv" > "$D/vstdin.txt" 2>&1
+check "a log - is read from standard input (validate)" grep -q "overall (1 of 1 trips)" "$D/vstdin.txt"
+"$LEVSIM" log --log - < "$D/eqlog.csv" > "$D/lstdin.txt" 2>&1
+check "levsim log --log - reads standard input" grep -q "columns: time <- time_s" "$D/lstdin.txt"
+expect 2 "standard input is given twice" -- sh -c "'$LEVSIM' validate --vehicle twizy - - < '$D/eqlog.csv'"
 printf 'time_s,speed_kmh\n0,0\n1,10\n2,20\n3,10\n4,0\n' | "$LEVSIM" run --quiet --cycle - --json "$D/stdin.json" >/dev/null 2>&1
 check "--cycle - reads the cycle from standard input" grep -q '"cycle": "standard input"' "$D/stdin.json"
 if mkfifo "$D/fifo" 2>/dev/null; then
