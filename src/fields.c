@@ -265,7 +265,8 @@ const char *lev_soc0_source_name(int source)
     X("band_s", o->band_time_s)                                               \
     X("excursion_max_s", o->excursion_max_s)                                  \
     X("strict", (double)o->strict)                                            \
-    X("cycle_distance_km", g->distance_m / 1000.0)                            \
+    X("cycle_distance_km", g->cycle_distance_m / 1000.0)                      \
+    X("distance_driven_km", g->distance_m / 1000.0)                           \
     X("energy_request_no_regen_kJ", g->energy_no_regen_J / 1000.0)            \
     X("energy_request_full_regen_kJ", g->energy_full_regen_J / 1000.0)        \
     X("peak_power_request_kW", g->peak_power_W / 1000.0)                      \

@@ -30,6 +30,7 @@ int lev_energy_figures_compute(const lev_model *m, const lev_cycle *c,
         out->distance_run_m[k] = s.distance_m;
         if (k == 0) {
             out->distance_m = s.distance_m;
+            out->cycle_distance_m = s.distance_target_m;
             out->energy_no_regen_J = s.e_wheel_pos_J;
             out->energy_full_regen_J = s.e_wheel_pos_J + s.e_wheel_neg_J;
             out->peak_power_W = s.p_motor_mech_peak_W;

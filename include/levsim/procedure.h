@@ -23,7 +23,8 @@ extern "C" {
 /* ---- energy figures of one cycle (table 5.2) ------------------------- */
 
 typedef struct lev_energy_figures {
-    double distance_m;
+    double distance_m;           /* driven from soc_a: less than the cycle's
+                                    where the vehicle cannot follow it     */
     double energy_no_regen_J;    /* sum of positive wheel power * dt        */
     double energy_full_regen_J;  /* sum of all wheel power * dt             */
     double peak_power_W;         /* peak mechanical power of the motor      */
@@ -37,6 +38,8 @@ typedef struct lev_energy_figures {
     double range_km[2];          /* distance * (soc_max - soc_min) / dSOC:
                                     the whole window at that consumption   */
     double range_mean_km;
+    double cycle_distance_m;     /* the cycle's own trace, as lev_run
+                                    integrates it                          */
 } lev_energy_figures;
 
 /* Runs the cycle once from SOC soc_a and once from soc_b (thesis: 1 and

@@ -45,4 +45,11 @@ expect 0 "micro-trips of ECE15 (idle below 1.00 km/h): 3" -- "$LEVSIM" cycle mic
 expect 1 "name at least one cycle" -- "$LEVSIM" cycle stats
 expect 1 "unknown subcommand" -- "$LEVSIM" cycle bogus
 expect 2 "cannot open" -- "$LEVSIM" cycle stats "$TMP/nothing.csv"
+# the JSON's cycle_distance_km is the cycle's own distance, distance_driven_km
+# what the vehicle drove of it (less where it cannot follow)
+"$LEVSIM" range --vehicle quadricycle --cycle US06 --json "$TMP/us06.json" --quiet
+cd_km=$(sed -n 's/.*"cycle_distance_km": \([^,]*\),*/\1/p' "$TMP/us06.json")
+dd_km=$(sed -n 's/.*"distance_driven_km": \([^,]*\),*/\1/p' "$TMP/us06.json")
+check "cycle_distance_km is US06's 12.888 km (got $cd_km)" awk -v x="$cd_km" 'BEGIN { exit !(x > 12.887 && x < 12.889) }'
+check "distance_driven_km is less: the quadricycle cannot follow US06 (got $dd_km)" awk -v x="$dd_km" -v c="$cd_km" 'BEGIN { exit !(x < c) }'
 finish
