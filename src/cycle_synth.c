@@ -320,6 +320,12 @@ int lev_cycle_synthesize(const lev_cycle *trips, size_t ntrips,
     sy.want_m = o->distance_m;
     sy.want_s = o->distance_m > 0.0 ? 0.0
                 : o->duration_s > 0.0 ? o->duration_s : sy.target[LEV_SYN_DUR];
+    /* a length asked for is the target the report shows (it was the
+     * trips' median whatever was asked) */
+    if (sy.want_m > 0.0)
+        sy.target[LEV_SYN_DIST] = sy.want_m;
+    else if (o->duration_s > 0.0)
+        sy.target[LEV_SYN_DUR] = o->duration_s;
     if (sy.want_m > pool_m || sy.want_s > pool_s) {
         st = lev_fail(err, LEV_E_RANGE, "", 0, "target",
                       "the %zu micro-trips hold %.0f s and %.2f km in all: "

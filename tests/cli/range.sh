@@ -33,6 +33,11 @@ expect 2 "no micro-trip" -- "$LEVSIM" cycle synth "$TMP/flat.csv" --out "$TMP/s.
 expect 2 "less than the target duration" -- "$LEVSIM" cycle synth ECE15 --duration-s 100000 --out "$TMP/s.csv"
 check "no cycle written on failure" test ! -e "$TMP/s.csv"
 expect 0 "synthesised cycle" -- "$LEVSIM" cycle synth ECE15x4_UDC UDDS --seed 3 --out "$TMP/s.csv"
+# a duration or distance asked for is the target the table shows
+"$LEVSIM" cycle synth ECE15x4_UDC UDDS --duration-s 1192 --out "$TMP/sd.csv" > "$TMP/sd.txt" 2>&1
+check "--duration-s 1192 is the duration target shown" grep -Eq '^duration +s +1192 ' "$TMP/sd.txt"
+"$LEVSIM" cycle synth ECE15x4_UDC UDDS --distance-km 9 --out "$TMP/sk.csv" > "$TMP/sk.txt" 2>&1
+check "--distance-km 9 is the distance target shown" grep -Eq '^distance +km +9 ' "$TMP/sk.txt"
 check "synth csv" test "$(head -2 "$TMP/s.csv" | tail -1)" = "time_s,speed_kmh"
 
 expect 0 "max speed" -- "$LEVSIM" cycle stats ECE15
