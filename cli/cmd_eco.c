@@ -246,11 +246,17 @@ int cmd_eco(int argc, char **argv)
             rc = EXIT_OUTPUT;
             goto done;
         }
-        fputs("time_s,speed_kmh\n", o.f);
+        /* the grade goes with it (the road is the original's); a cycle
+         * file has no ambient or aux column */
+        fputs(r->eco.grade_rad ? "time_s,speed_kmh,grade_rad\n" : "time_s,speed_kmh\n", o.f);
         for (size_t i = 0; i < r->eco.n; i++) {
             cli_put_g10(o.f, (double)i * r->eco.dt_s);
             fputc(',', o.f);
             cli_put_g10(o.f, r->eco.speed_mps[i] * 3.6);
+            if (r->eco.grade_rad) {
+                fputc(',', o.f);
+                cli_put_g10(o.f, r->eco.grade_rad[i]);
+            }
             fputc('\n', o.f);
         }
         if (cli_out_close(&o)) {

@@ -163,6 +163,7 @@ void plot_draw_eco(plot_ctx *c, const plot_input *in)
     lev_model *m = malloc(sizeof *m);
     lev_eco_result *r = malloc(sizeof *r);
     lev_error err;
+    lev_error_clear(&err);
     lev_eco_options o;
     lev_eco_options_default(&o);
     o.time_budget = in->eco_time_budget;
@@ -189,9 +190,10 @@ void plot_draw_eco(plot_ctx *c, const plot_input *in)
     ro.soc0 = o.soc0;
     ro.stop_on_depletion = 0;
     lev_summary sum;
-    if (!se || !t0 || !v0 || !e0 || !t1 || !v1 || !e1 ||
-        (lev_run(m, &r->eco, &ro, se, &sum, &err) != LEV_OK &&
-         err.message[0] && !sum.depleted)) {
+    int run_st = se && t0 && v0 && e0 && t1 && v1 && e1
+                     ? lev_run(m, &r->eco, &ro, se, &sum, &err)
+                     : LEV_E_NOMEM;
+    if (run_st != LEV_OK && run_st != LEV_E_DEPLETED) {
         free(se);
         plot_layout(c, 1, 0.0, "levsim: the eco profile could not be run");
         goto done;

@@ -142,6 +142,7 @@ typedef struct eco_ctx {
     double acc, dec;
     double *cum;     /* the original's distance at each sample           */
     double *v;       /* the speed the vehicle reaches on the original     */
+    double amb;      /* the ambient the part being built is driven in     */
 } eco_ctx;
 
 /* The battery energy of going from vi to vj over h at constant
@@ -160,8 +161,7 @@ static int transition(const eco_ctx *x, double soc, double vi, double vj,
     st.speed_mps = vi;
     st.started = 1;
     lev_step out;
-    int rc = lev_step_advance_env(x->m, &st, vj, g, x->m->veh.ambient_C, NAN,
-                                  dt, &out);
+    int rc = lev_step_advance_env(x->m, &st, vj, g, x->amb, NAN, dt, &out);
     if (rc == LEV_E_INVALID || (out.flags & LEV_F_TRACE_MISS))
         return 0;
     *e = out.p_battery_W * dt;
@@ -213,6 +213,16 @@ static int part_build(const eco_ctx *x, part *p, lev_error *err)
     if (p->K < 1)
         p->K = 1;
     p->dv = vcap / p->K; /* the top of the grid is the part's top speed */
+    /* one distance step must be able to change the speed by one grid step
+     * at the top speed, else the programme cannot accelerate there */
+    if (2.0 * vcap * p->dv + p->dv * p->dv > 2.0 * x->acc * p->h * (1.0 + 1e-9) &&
+        p->dist > 2.0 * o->ds_m)
+        return lev_fail(err, LEV_E_INVALID, x->c->name, 0, "grid",
+                        "a distance step of %.3g m cannot change %.3g m/s by "
+                        "one speed step of %.3g m/s at %.2f m/s2: give a larger "
+                        "--ds-m (at least %.3g m) or a smaller --dv-mps",
+                        p->h, vcap, p->dv, x->acc,
+                        (2.0 * vcap * p->dv + p->dv * p->dv) / (2.0 * x->acc));
     if (p->K > 60000)
         return lev_fail(err, LEV_E_INVALID, x->c->name, 0, "dv_mps",
                         "a speed grid of %g m/s is too fine for %g m/s", o->dv_mps,
@@ -396,7 +406,8 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
     double t_start = lev_clock_s();
     const size_t n = c->n;
     const double dt = c->dt_s;
-    eco_ctx x = {m, c, o, o->accel_max_mps2, o->decel_max_mps2, NULL, NULL};
+    eco_ctx x = {m, c, o, o->accel_max_mps2, o->decel_max_mps2, NULL, NULL,
+                 m->veh.ambient_C};
     x.cum = malloc(n * sizeof *x.cum);
     x.v = malloc(n * sizeof *x.v);
     part *parts = calloc(LEV_ECO_SEGMENTS_MAX, sizeof *parts);
@@ -497,6 +508,8 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
     }
     size_t kmax = 2;
     for (int q = 0; q < np; q++) {
+        x.amb = c->ambient_C ? c->ambient_C[(parts[q].a + parts[q].b) / 2]
+                             : m->veh.ambient_C;
         rc = part_build(&x, &parts[q], err);
         if (rc)
             goto done;
@@ -632,7 +645,47 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
         ns++;
     }
 #undef EMIT_UNTIL
-    rc = lev_cycle_from_samples(c->name, ns, ts, vs, NULL, dt, &r->eco, err);
+    /* the road the eco profile drives is the original's: its grade (and
+     * ambient and logged aux) where the eco profile has driven as far */
+    double *gs = NULL;
+    if (c->grade_rad || c->ambient_C || c->aux_W) {
+        gs = malloc(3 * (ns ? ns : 1) * sizeof *gs);
+        if (!gs) {
+            free(ts);
+            free(vs);
+            rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+            goto done;
+        }
+        double d = 0.0;
+        size_t k = 0;
+        for (size_t q = 0; q < ns; q++) {
+            if (q)
+                d += 0.5 * (vs[q] + vs[q - 1]) * dt;
+            while (k + 1 < n && x.cum[k] < d - 1e-9)
+                k++;
+            gs[q] = c->grade_rad ? c->grade_rad[k] : 0.0;
+            gs[ns + q] = c->ambient_C ? c->ambient_C[k] : 0.0;
+            gs[2 * ns + q] = c->aux_W ? c->aux_W[k] : 0.0;
+        }
+    }
+    rc = lev_cycle_from_samples(c->name, ns, ts, vs, c->grade_rad ? gs : NULL, dt,
+                                &r->eco, err);
+    if (!rc && (c->ambient_C || c->aux_W)) {
+        if (c->ambient_C)
+            r->eco.ambient_C = malloc(r->eco.n * sizeof *r->eco.ambient_C);
+        if (c->aux_W)
+            r->eco.aux_W = malloc(r->eco.n * sizeof *r->eco.aux_W);
+        if ((c->ambient_C && !r->eco.ambient_C) || (c->aux_W && !r->eco.aux_W))
+            rc = lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        for (size_t q = 0; !rc && q < r->eco.n; q++) {
+            size_t src = q < ns ? q : ns - 1;
+            if (c->ambient_C)
+                r->eco.ambient_C[q] = gs[ns + src];
+            if (c->aux_W)
+                r->eco.aux_W[q] = gs[2 * ns + src];
+        }
+    }
+    free(gs);
     free(ts);
     free(vs);
     if (rc)

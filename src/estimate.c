@@ -179,6 +179,8 @@ static void close_window(lev_estimator *e)
     if (e->source == 1) /* the measured SOC drop's chemical energy (the
                            measurement, not the filter that uses a and b) */
         y = chem_at(e, e->w_bms0) - chem_at(e, e->bms_last);
+    else if (e->source == 0) /* nothing measured: the model's own */
+        y = x0;
     e->rec_e_J = e->o.forgetting * e->rec_e_J + y;
     e->rec_d_m = e->o.forgetting * e->rec_d_m + e->w_dist_m;
     e->windows++;
@@ -193,21 +195,22 @@ static void close_window(lev_estimator *e)
          * within the window, sensors, the SOC's resolution): from the
          * innovations, at least 1 % of the window's energy and 1 kJ */
         double floor = 0.08 * fabs(pred) + 5e3;
-        double r_now = innov * innov - xPx;
-        if (r_now < floor * floor)
-            r_now = floor * floor;
         if (e->r_windows == 0) /* before any innovation: 10 % and 5 kJ */
             e->R_w = (0.1 * fabs(pred) + 5e3) * (0.1 * fabs(pred) + 5e3);
-        e->R_w = lam * e->R_w + (1.0 - lam) * r_now;
-        e->r_windows++;
-        double S = xPx + e->R_w;
         /* a window far off (a stop the model does not have, a sensor
-         * glitch) moves the estimate as one 3 sigma off would: Huber */
-        double lim = 3.0 * sqrt(S);
+         * glitch) moves the estimate, and the noise estimate, as one 3
+         * sigma off would (Huber, with the noise known before it) */
+        double lim = 3.0 * sqrt(xPx + e->R_w);
         if (innov > lim)
             innov = lim;
         else if (innov < -lim)
             innov = -lim;
+        double r_now = innov * innov - xPx;
+        if (r_now < floor * floor)
+            r_now = floor * floor;
+        e->R_w = lam * e->R_w + (1.0 - lam) * r_now;
+        e->r_windows++;
+        double S = xPx + e->R_w;
         double k0 = Px0 / S, k1 = Px1 / S;
         e->th[0] += k0 * innov;
         e->th[1] += k1 * innov;
@@ -218,12 +221,36 @@ static void close_window(lev_estimator *e)
         e->P[0][0] = P00 / lam;
         e->P[0][1] = e->P[1][0] = P01 / lam;
         e->P[1][1] = P11 / lam;
+        /* the ceiling keeps the correlation: row and column scaled
+         * together, so that P stays positive definite */
         double p0 = e->o.prior_scale_sd * e->o.prior_scale_sd;
         double p1 = e->o.prior_load_sd_W * e->o.prior_load_sd_W;
-        if (e->P[0][0] > p0)
+        if (e->P[0][0] > p0) {
+            double k = sqrt(p0 / e->P[0][0]);
             e->P[0][0] = p0;
-        if (e->P[1][1] > p1)
+            e->P[0][1] *= k;
+            e->P[1][0] = e->P[0][1];
+        }
+        if (e->P[1][1] > p1) {
+            double k = sqrt(p1 / e->P[1][1]);
             e->P[1][1] = p1;
+            e->P[0][1] *= k;
+            e->P[1][0] = e->P[0][1];
+        }
+        /* and, against rounding, a correlation below 1 */
+        double lim01 = 0.999 * sqrt(e->P[0][0] * e->P[1][1]);
+        if (e->P[0][1] > lim01 || e->P[0][1] < -lim01) {
+            e->P[0][1] = e->P[0][1] > 0.0 ? lim01 : -lim01;
+            e->P[1][0] = e->P[0][1];
+        }
+        if (!(e->P[0][0] > 0.0) || !(e->P[1][1] > 0.0) || !isfinite(e->th[0] + e->th[1])) {
+            /* a degenerate window sequence: back to the prior */
+            e->th[0] = 1.0;
+            e->th[1] = 0.0;
+            e->P[0][0] = p0;
+            e->P[1][1] = p1;
+            e->P[0][1] = e->P[1][0] = 0.0;
+        }
         /* energy per window to W: R per second of window, for the rest */
         e->R_avg = e->R_w / (e->w_t_s > 0.0 ? e->w_t_s : 1.0);
     }
@@ -244,19 +271,13 @@ int lev_estimator_update(lev_estimator *e, const lev_est_sample *s,
         return lev_fail(err, LEV_E_INVALID, "", 0, "sample",
                         "a measured current or voltage that is not finite, or "
                         "a SOC not within 0 .. 1");
-    if (!e->started) {
-        e->source = has_i && has_v ? 2 : has_soc ? 1 : 0;
-        if (isnan(e->soc)) {
-            e->soc = has_soc ? s->soc : 1.0;
-            e->soc_var = has_soc ? 1e-4 : 0.01;
-        }
-        e->w_soc0 = e->soc_start = e->soc;
-        e->w_bms0 = e->bms_last = has_soc ? s->soc : e->soc;
-    }
-    if (has_soc)
-        e->bms_last = s->soc;
+    /* the SOC the model starts the step from: on the first sample, the
+     * BMS's when there is no initial SOC */
+    double soc_now = e->soc;
+    if (!e->started && isnan(soc_now))
+        soc_now = has_soc ? s->soc : 1.0;
     lev_state st = e->st;
-    st.soc = e->soc; /* the model in step with the estimate */
+    st.soc = soc_now; /* the model in step with the estimate */
     if (st.soc <= e->m->veh.soc_min)
         st.soc = e->m->veh.soc_min + 1e-9; /* below the floor the model
                                                still gives its power */
@@ -270,6 +291,18 @@ int lev_estimator_update(lev_estimator *e, const lev_est_sample *s,
                         "the model refuses the sample (step %g s, speed %g "
                         "m/s, grade %g rad)",
                         s->dt_s, s->speed_mps, grade);
+    /* accepted: from here the state changes */
+    if (!e->started) {
+        e->source = has_i && has_v ? 2 : has_soc ? 1 : 0;
+        if (isnan(e->soc)) {
+            e->soc = soc_now;
+            e->soc_var = has_soc ? 1e-4 : 0.01;
+        }
+        e->w_soc0 = e->soc_start = e->soc;
+        e->w_bms0 = e->bms_last = has_soc ? s->soc : e->soc;
+    }
+    if (has_soc)
+        e->bms_last = s->soc;
     const double dt = s->dt_s;
     int first = !e->started;
     e->started = 1;
@@ -277,14 +310,21 @@ int lev_estimator_update(lev_estimator *e, const lev_est_sample *s,
     if (first) /* the initial operating point: no time passes */
         return LEV_OK;
 
+    /* a sample without the current or the voltage (a lost frame) in a log
+     * that has them: the model's current counts the charge, and the sample
+     * stays out of the adaptation's window */
+    int vi_now = has_i && has_v;
+    double i_count = e->source == 2 && !vi_now ? out.current_A : s->current_A;
     /* the SOC filter */
     if (e->source == 2) {
-        e->soc -= s->current_A * dt / e->cap_As;
-        /* a current sensor good to 0.5 % and 0.2 A */
-        double di = 0.005 * fabs(s->current_A) + 0.2;
+        e->soc -= i_count * dt / e->cap_As;
+        /* a current sensor good to 0.5 % and 0.2 A; the model's, 10 % */
+        double di = vi_now ? 0.005 * fabs(i_count) + 0.2 : 0.1 * fabs(i_count) + 1.0;
         e->soc_var += (di * dt / e->cap_As) * (di * dt / e->cap_As);
-        double z, h, H, Rz;
-        if (has_soc) {
+        double z = 0.0, h = 0.0, H = 0.0, Rz = 1.0;
+        if (!vi_now && !has_soc) {
+            H = 0.0; /* nothing to correct with */
+        } else if (has_soc) {
             z = s->soc;
             h = e->soc;
             H = 1.0;
@@ -293,10 +333,10 @@ int lev_estimator_update(lev_estimator *e, const lev_est_sample *s,
             double r = lev_table1_eval(&e->m->veh.battery_r, e->soc, NULL);
             z = s->voltage_V;
             h = lev_table1_eval(&e->m->veh.battery_ocv, e->soc, NULL) -
-                s->current_A * r;
+                i_count * r;
             H = ocv_slope(&e->m->veh.battery_ocv, e->soc);
             /* the Rint model under load is good to a few volts */
-            double rv = 0.005 * z + 0.5 * fabs(s->current_A) * r;
+            double rv = 0.005 * z + 0.5 * fabs(i_count) * r;
             Rz = rv * rv;
         }
         double S = H * H * e->soc_var + Rz;
@@ -325,18 +365,20 @@ int lev_estimator_update(lev_estimator *e, const lev_est_sample *s,
     if (e->soc < 0.0)
         e->soc = 0.0;
 
-    double p_meas = e->source == 2 ? s->voltage_V * s->current_A : 0.0;
+    double p_meas = e->source == 2 && vi_now ? s->voltage_V * s->current_A : 0.0;
     double p_model = e->source == 1 ? out.ocv_V * out.current_A : out.p_battery_W;
     e->t_s += dt;
     e->dist_m += out.distance_m;
     e->e_model_term_J += out.p_battery_W * dt;
     e->e_model_chem_J += out.ocv_V * out.current_A * dt;
-    e->w_t_s += dt;
-    e->w_dist_m += out.distance_m;
-    e->w_model_J += p_model * dt;
-    e->w_meas_J += p_meas * dt;
     if (e->source == 2)
-        e->e_meas_J += p_meas * dt;
+        e->e_meas_J += (vi_now ? p_meas : out.p_battery_W) * dt;
+    if (e->source != 2 || vi_now) {
+        e->w_t_s += dt;
+        e->w_dist_m += out.distance_m;
+        e->w_model_J += p_model * dt;
+        e->w_meas_J += p_meas * dt;
+    }
     if (e->w_t_s >= e->o.window_s - 1e-9)
         close_window(e);
     return LEV_OK;
@@ -494,8 +536,10 @@ void lev_estimator_query(const lev_estimator *e, const lev_route *r,
         double rel = e->o.model_error;
         if (e->R_avg > 0.0 && e->rec_e_J > 0.0) {
             double n_eff = e->windows < 1 ? 1.0
-                           : (1.0 - pow(e->o.forgetting, e->windows)) /
-                                 (1.0 - e->o.forgetting + 1e-12);
+                           : e->o.forgetting >= 1.0
+                               ? (double)e->windows
+                               : (1.0 - pow(e->o.forgetting, e->windows)) /
+                                     (1.0 - e->o.forgetting);
             double rw = sqrt(e->R_avg * e->o.window_s) /
                         (e->rec_e_J / (n_eff > 1.0 ? n_eff : 1.0));
             rel = sqrt(rel * rel + rw * rw / (n_eff > 1.0 ? n_eff : 1.0));
@@ -626,9 +670,11 @@ int lev_estimate_trip(const lev_model *m, const lev_trip *t,
         }
         if (t->soc)
             s.soc = t->soc[i];
-        rc = lev_estimator_update(e, &s, err);
+        lev_error se;
+        rc = lev_estimator_update(e, &s, &se);
         if (rc) {
-            err->line = t->line ? t->line[i] : 0;
+            lev_fail(err, rc, t->file, t->line ? t->line[i] : 0, se.field, "%s",
+                     se.message);
             break;
         }
         lev_estimate est;

@@ -113,6 +113,34 @@ int main(void)
         for (const char *const *name = lev_cycle_builtin_names(); *name; name++)
             one(m, *name, r);
     }
+    /* a hill: the eco profile drives the same road, its climb included */
+    {
+        lev_vehicle hv;
+        lev_error he;
+        lev_vehicle_preset("changchun", &hv, &he);
+        lev_model_init(m, &hv, &he);
+        size_t n = 200;
+        double t[200], sp[200], g[200];
+        for (size_t i = 0; i < n; i++) {
+            t[i] = (double)i;
+            sp[i] = i < 10 ? 1.4 * (double)i : i > 180 ? (double)(n - 1 - i) * 0.75 : 14.0;
+            if (sp[i] > 14.0)
+                sp[i] = 14.0;
+            g[i] = atan(0.06);
+        }
+        sp[0] = sp[n - 1] = 0.0;
+        lev_cycle hill;
+        CHECK(lev_cycle_from_samples("hill", n, t, sp, g, 1.0, &hill, &he) == LEV_OK);
+        lev_eco_options o;
+        lev_eco_options_default(&o);
+        CHECK(lev_eco(m, &hill, &o, r, &he) == LEV_OK);
+        CHECK_(fabs(r->grade_J[1] - r->grade_J[0]) <= 0.02 * r->grade_J[0],
+               "grade energy %.1f Wh eco, %.1f original", r->grade_J[1] / 3600.0,
+               r->grade_J[0] / 3600.0);
+        CHECK(r->eco.grade_rad != NULL);
+        lev_eco_free(r);
+        lev_cycle_free(&hill);
+    }
     /* refusals */
     lev_vehicle v;
     lev_error err;
@@ -132,6 +160,17 @@ int main(void)
     lev_eco_options_default(&o);
     o.soc0 = 0.0;
     CHECK(lev_eco(m, &c, &o, r, &err) == LEV_E_INVALID);
+    /* a distance step too short for the speed grid: refused, not a profile
+     * that cannot accelerate */
+    lev_eco_options_default(&o);
+    o.ds_m = 0.5;
+    {
+        lev_cycle u;
+        lev_cycle_builtin("UDDS", 1.0, &u, &err);
+        CHECK(lev_eco(m, &u, &o, r, &err) == LEV_E_INVALID);
+        CHECK_(strstr(err.message, "larger --ds-m") != NULL, "%s", err.message);
+        lev_cycle_free(&u);
+    }
     /* a cycle that stands still all along */
     for (size_t i = 0; i < c.n; i++)
         c.speed_mps[i] = 0.0;

@@ -249,6 +249,73 @@ static void refusals(const lev_model *m)
     lev_trip_free(&t);
 }
 
+/* What the review found: a lost frame, a short window with little
+ * forgetting (the covariance must stay positive definite), a car that
+ * measures nothing, a refused sample with no error struct. */
+static void robustness(const lev_model *m)
+{
+    size_t size = lev_estimator_size();
+    lev_estimator *e = malloc(size);
+    lev_error err;
+    lev_est_sample s;
+    lev_estimate q;
+    /* a frame without current and voltage in a V*I log */
+    CHECK(lev_estimator_init(e, size, m, NULL, 0.9, &err) == LEV_OK);
+    for (int i = 0; i < 400; i++) {
+        lev_est_sample_init(&s, 1.0, 12.0);
+        if (i != 200) {
+            s.current_A = 15.0;
+            s.voltage_V = 385.0;
+        }
+        CHECK_(lev_estimator_update(e, &s, &err) == LEV_OK, "sample %d: %s", i, err.message);
+    }
+    lev_estimator_query(e, NULL, &q);
+    CHECK(isfinite(q.soc) && isfinite(q.scale) && isfinite(q.e_used_J));
+    /* adaptation on 10 s windows forgetting fast: P stays usable */
+    lev_estimator_options o;
+    lev_estimator_options_default(&o);
+    o.window_s = 10.0;
+    o.forgetting = 0.3;
+    CHECK(lev_estimator_init(e, size, m, &o, 0.9, &err) == LEV_OK);
+    for (int i = 0; i < 3000; i++) {
+        lev_est_sample_init(&s, 1.0, 8.0 + 6.0 * sin(i / 20.0));
+        s.current_A = 10.0 + 8.0 * sin(i / 7.0);
+        s.voltage_V = 380.0;
+        CHECK_(lev_estimator_update(e, &s, &err) == LEV_OK, "sample %d: %s", i, err.message);
+    }
+    lev_estimator_query(e, NULL, &q);
+    CHECK_(isfinite(q.scale_sd) && isfinite(q.load_sd_W) && q.scale > 0.0 && q.scale < 5.0,
+           "scale %g (sd %g), load sd %g", q.scale, q.scale_sd, q.load_sd_W);
+    /* speed only: the model's energy, and a range */
+    CHECK(lev_estimator_init(e, size, m, NULL, 0.9, &err) == LEV_OK);
+    for (int i = 0; i < 900; i++) {
+        lev_est_sample_init(&s, 1.0, 12.0);
+        CHECK(lev_estimator_update(e, &s, &err) == LEV_OK);
+    }
+    lev_estimator_query(e, NULL, &q);
+    CHECK_(isfinite(q.range_km[LEV_EST_P50]) && q.range_km[LEV_EST_P50] > 0.0,
+           "range %g with nothing measured", q.range_km[LEV_EST_P50]);
+    CHECK(q.energy_source == 0);
+    free(e);
+    /* a trip with an infinite current: refused, with the log named, and
+     * no crash without an error struct */
+    lev_trip t;
+    memset(&t, 0, sizeof t);
+    snprintf(t.file, sizeof t.file, "bad.csv");
+    lev_cycle_builtin("ECE15", 1.0, &t.cycle, &err);
+    t.current_A = calloc(t.cycle.n, sizeof *t.current_A);
+    t.voltage_V = calloc(t.cycle.n, sizeof *t.voltage_V);
+    for (size_t i = 0; i < t.cycle.n; i++)
+        t.voltage_V[i] = 380.0;
+    t.current_A[50] = INFINITY;
+    double fr[1] = {0.5};
+    lev_estimate_point p;
+    CHECK(lev_estimate_trip(m, &t, NULL, NULL, fr, 1, &p, NULL, NULL, NULL) == LEV_E_INVALID);
+    CHECK(lev_estimate_trip(m, &t, NULL, NULL, fr, 1, &p, NULL, NULL, &err) == LEV_E_INVALID);
+    CHECK_(strstr(err.message, "bad.csv") != NULL, "%s", err.message);
+    lev_trip_free(&t);
+}
+
 int main(void)
 {
     lev_vehicle v;
@@ -264,6 +331,7 @@ int main(void)
     extra_load(&v, m, &c);
     available(&v, m, &c);
     refusals(m);
+    robustness(m);
     lev_cycle_free(&c);
     free(m);
     return CHECK_DONE();

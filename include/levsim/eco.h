@@ -87,11 +87,14 @@ typedef struct lev_eco_result {
     double dp_seconds;          /* the programme's own run time            */
 } lev_eco_result;
 
-/* Solves the eco profile of cycle c for model m.  LEV_E_INVALID for
- * options out of range (a budget below 1, a grid step <= 0), a cycle with
- * no distance, more than LEV_ECO_SEGMENTS_MAX parts, or a budget the
- * vehicle cannot meet within the limits ("the fastest profile within the
- * limits takes T s"). */
+/* Solves the eco profile of cycle c for model m.  A part no profile on the
+ * grids drives within its share of the budget keeps the original's own
+ * profile (r->kept counts them).  LEV_E_INVALID for options out of range
+ * (a budget below 1, a grid step <= 0, a distance step too short for the
+ * speed grid), a cycle with no distance, no part that moves more than half
+ * a metre, or more than LEV_ECO_SEGMENTS_MAX parts.  The eco profile
+ * carries the original's grade, ambient and logged aux at the same
+ * distance. */
 int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
             lev_eco_result *r, lev_error *err);
 

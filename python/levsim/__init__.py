@@ -994,7 +994,8 @@ def _estimate_dict(q):
     d["converged"] = bool(q.converged)
     d["energy_source"] = ("model", "soc", "vi")[q.energy_source]
     for k in ("range_km", "range_pattern_km", "e_route_J"):
-        d[k] = tuple(getattr(q, k)[i] for i in range(3))
+        d[k] = tuple(None if getattr(q, k)[i] != getattr(q, k)[i] else getattr(q, k)[i]
+                     for i in range(3))
     for k, x in d.items():
         if isinstance(x, float) and x != x:
             d[k] = None
