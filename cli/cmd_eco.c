@@ -101,11 +101,11 @@ static void advice(FILE *f, const lev_eco_result *r)
     double daero = r->aero_J[0] - r->aero_J[1];
     if (best >= 0 && daero > 0.02 * e0) {
         const lev_eco_segment *g = &r->seg[best];
-        fprintf(f, "  - Cruise lower where the road is fast: on the %.1f km "
-                "between stops %d and %d, %.0f instead of %.0f km/h at the "
+        fprintf(f, "  - Cruise lower where the road is fast: on part %d of %d "
+                "(%.1f km between stops), %.0f instead of %.0f km/h at the "
                 "top (%.0f s instead of %.0f); over the trip aerodynamic "
                 "drag takes %.1f %% less of the energy.\n",
-                g->distance_m / 1000.0, best, best + 1, g->v_max_eco_mps * 3.6,
+                best + 1, r->nseg, g->distance_m / 1000.0, g->v_max_eco_mps * 3.6,
                 g->v_max_orig_mps * 3.6, g->time_eco_s, g->time_orig_s,
                 100.0 * daero / e0);
         said++;
