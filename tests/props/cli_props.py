@@ -98,7 +98,7 @@ def random_sets(n):
 def command(d):
     """(argv, outputs: [(option, path, kind)], inputs)"""
     cmd = rng.choice(["run", "run", "range", "cycle", "log", "filter", "validate",
-                      "vehicle", "plot"])
+                      "vehicle", "plot", "estimate", "eco"])
     cyc = rng.choice(CYCLES + [os.path.join(d, "cyc.csv")])
     inputs = [os.path.join(d, "cyc.csv"), os.path.join(d, "in.csv")]
     outs = []
@@ -146,6 +146,22 @@ def command(d):
             k, p = target(d, inputs)
             outs.append(("--out", p, k))
             argv += ["--out", p]
+    elif cmd == "estimate":
+        argv += ["estimate", "--quiet", "--vehicle", "twizy", "--mapping", TWIZY_MAP,
+                 os.path.join(d, "in.csv"), "--window-s", rng.choice(["60", "120", "0", "x"])]
+        for opt in ("--out", "--points", "--json"):
+            if rng.random() < 0.5:
+                k, p = target(d, inputs)
+                outs.append((opt, p, k))
+                argv += [opt, p]
+    elif cmd == "eco":
+        argv += ["eco", "--quiet", "--cycle", cyc, "--time-budget",
+                 rng.choice(["1", "1.05", "0.5", "nan", "3"])] + random_sets(rng.randrange(2))
+        for opt in ("--out", "--json"):
+            if rng.random() < 0.6:
+                k, p = target(d, inputs)
+                outs.append((opt, p, k))
+                argv += [opt, p]
     elif cmd == "vehicle":
         argv += ["vehicle"] + random_sets(rng.randrange(3))
     else:
