@@ -641,7 +641,16 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
      * the end speed, so that a profile that ends standing ends at 0 */
     if (ns < cap && (ns == 0 || ts[ns - 1] < clock - 1e-9)) {
         ts[ns] = (double)ns * dt;
-        vs[ns] = x.v[n - 1] < MOVING_MPS ? 0.0 : x.v[n - 1];
+        double v_end = x.v[n - 1] < MOVING_MPS ? 0.0 : x.v[n - 1];
+        if (v_end > 0.0 && ns > 0) {
+            /* a profile that ends moving: the last step's speed closes the
+             * distance still to drive (a trapezoid over the whole step),
+             * rather than adding a step at the end speed */
+            double f = (clock - ts[ns - 1]) / dt;
+            double v_close = vs[ns - 1] * (f - 1.0) + v_end * f;
+            v_end = v_close > 0.0 ? v_close : 0.0;
+        }
+        vs[ns] = v_end;
         ns++;
     }
 #undef EMIT_UNTIL
