@@ -614,8 +614,9 @@ int lev_estimate_trip(const lev_model *m, const lev_trip *t,
                             fractions[k]);
     const lev_cycle *c = &t->cycle;
     const size_t n = c->n;
-    /* the first SOC: the log's, else the voltage's (as levsim validate) */
-    double soc0 = t->soc ? t->soc[0] : NAN;
+    /* the first SOC: the log's, else the voltage's (as levsim validate); a
+     * BMS that reads a little above 100 % (or below 0) is read at its end */
+    double soc0 = t->soc ? fmin(fmax(t->soc[0], 0.0), 1.0) : NAN;
     if (isnan(soc0) && vi) {
         int outside;
         double ulo, uhi;
@@ -669,7 +670,7 @@ int lev_estimate_trip(const lev_model *m, const lev_trip *t,
             s.voltage_V = t->voltage_V[i];
         }
         if (t->soc)
-            s.soc = t->soc[i];
+            s.soc = fmin(fmax(t->soc[i], 0.0), 1.0);
         lev_error se;
         rc = lev_estimator_update(e, &s, &se);
         if (rc) {
