@@ -436,14 +436,27 @@ int cli_out_open(cli_out *o, const char *path)
         return out_fail(o, "path too long");
     remove_stale_tmps(o->target);
     install_handlers();
+    /* the temporary is created and tracked with the signals held: one that
+     * lands in between would leave a file the handler does not know */
+    sigset_t hold, prev;
+    sigemptyset(&hold);
+    sigaddset(&hold, SIGINT);
+    sigaddset(&hold, SIGTERM);
+    sigaddset(&hold, SIGHUP);
+    sigaddset(&hold, SIGXFSZ);
+    sigprocmask(SIG_BLOCK, &hold, &prev);
     int fd = mkstemp(o->tmp);
-    if (fd < 0)
-        return out_fail(o, strerror(errno));
-    if (track_tmp(o->tmp)) {
+    int mk_errno = errno;
+    int tracked = fd >= 0 ? track_tmp(o->tmp) : 0;
+    if (fd >= 0 && tracked) {
         close(fd);
         unlink(o->tmp);
-        return out_fail(o, "too many outputs at once");
     }
+    sigprocmask(SIG_SETMASK, &prev, NULL);
+    if (fd < 0)
+        return out_fail(o, strerror(mk_errno));
+    if (tracked)
+        return out_fail(o, "too many outputs at once");
     mode_t mask = umask(0);
     umask(mask);
     if (fchmod(fd, exists ? st.st_mode & 07777 : 0666 & ~mask) != 0) {
