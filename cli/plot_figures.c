@@ -229,6 +229,10 @@ static void working_points(plot_ctx *c, const plot_input *in, scratch *s,
     for (size_t i = 0; i < n; i++) {
         const lev_step *st = &in->steps[i];
         double w = st->omega_motor_radps * RPM_PER_RADPS;
+        /* the step that ends at standstill brakes with a torque at a speed
+         * that is 0 only at its end: not a working point of the machine */
+        if (!(w > 0.0) && st->torque_motor_Nm != 0.0)
+            continue;
         if (st->flags & LEV_F_DERATED) {
             xb[nb] = w;
             yb[nb++] = st->torque_motor_Nm;

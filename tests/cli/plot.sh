@@ -32,6 +32,11 @@ done
 lastv() { awk -F, -v s="$1" '$1 == s { y = $3 } END { print y }' "$2"; }
 check "plot eco's eco energy ends at levsim eco's energy_eco_kWh" awk -v a="$(lastv e_eco_kWh "$TMP/eco.csv")" \
   -v b="$(sed -n 's/.*"energy_eco_kWh": \([^,]*\),*/\1/p' "$TMP/eco.json")" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-6 * b) }'
+# no working point at 0 rpm with a torque (the step that ends at standstill)
+check "torque: no working point at 0 rpm with a torque" \
+  awk -F, '($1 == "torque_motor_Nm" || $1 == "torque_motor_derated_Nm") && $2 == 0 && $3 != 0 { bad = 1 } END { exit bad }' "$TMP/torque.csv"
+check "efficiency: no working point at 0 rpm with a torque" \
+  awk -F, '($1 == "torque_motor_Nm" || $1 == "torque_motor_derated_Nm") && $2 == 0 && $3 != 0 { bad = 1 } END { exit bad }' "$TMP/efficiency.csv"
 # the kinds the help lists are the kinds tested here
 "$LEVSIM" plot --help > "$TMP/help.txt"
 listed=$(awk '/^kinds:/ { on = 1; next } /^options:/ { on = 0 } on && /^  [a-z]/ { print $1 }' "$TMP/help.txt" | sort | tr '\n' ' ')
@@ -60,8 +65,12 @@ check "speed: real speed" same speed_kmh "$TMP/speed.csv" "$S" speed_kmh 1 time_
 check "speed: cycle speed" same speed_target_kmh "$TMP/speed.csv" "$S" speed_target_kmh 1 time_s 1
 check "speed: resistant power" same p_wheel_kW "$TMP/speed.csv" "$S" p_wheel_W 0.001 time_s 1
 check "speed: motor mechanical power" same p_motor_mech_kW "$TMP/speed.csv" "$S" p_motor_mech_W 0.001 time_s 1
-check "torque: working points" same torque_motor_Nm "$TMP/torque.csv" "$S" torque_motor_Nm 1 motor_speed_rpm 1
-check "efficiency: working points" same torque_motor_Nm "$TMP/efficiency.csv" "$S" torque_motor_Nm 1 motor_speed_rpm 1
+# the working points are the steps with the motor turning (or no torque):
+# a column wp marks them
+awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; print $0, "wp"; next }
+  { print $0, ($c["motor_speed_rpm"] > 0 || $c["torque_motor_Nm"] == 0) ? 1 : 0 }' "$S" > "$TMP/steps_wp.csv"
+check "torque: working points" same torque_motor_Nm "$TMP/torque.csv" "$TMP/steps_wp.csv" torque_motor_Nm 1 motor_speed_rpm 1 wp
+check "efficiency: working points" same torque_motor_Nm "$TMP/efficiency.csv" "$TMP/steps_wp.csv" torque_motor_Nm 1 motor_speed_rpm 1 wp
 check "cvt: ratio" same ratio_gearbox "$TMP/cvt.csv" "$S" ratio_gearbox 1 time_s 1
 check "cvt: motor speed" same motor_speed_rpm "$TMP/cvt.csv" "$S" motor_speed_rpm 1 time_s 1
 check "cvt-map: working points" same p_wheel_kW "$TMP/cvt-map.csv" "$S" p_wheel_W 0.001 omega_fd_radps 1
