@@ -388,6 +388,9 @@ void plot_panel(plot_ctx *c, int i, double x0, double x1, double y0,
     c->wx1 = x1;
     c->wy0 = y0;
     c->wy1 = y1;
+    /* the panel's y axis in the data file (x: panel index, y and z: the
+     * range), so that a test can see how a quantity is shown */
+    plot_data_row(c, "axis_y", (double)c->panel, y0, y1);
     c->xtick = tick_step(x1 - x0);
     /* a short panel gets fewer labels on its y axis */
     double rows = c->panel_h / c->ch_y / 2.8;

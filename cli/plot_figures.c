@@ -547,7 +547,9 @@ static void draw_battery(plot_ctx *c, const plot_input *in)
     /* with the temperature model, the pack's temperature below */
     plot_layout(c, thermal ? 4 : 3, 0.0, title);
     const double *a[] = {r};
-    range_of(a, 1, n, 0, &y0, &y1);
+    /* from 0: a change of a few hundredths of a milliohm must look as
+     * small as it is (auto-scaled, 26.94-27.00 mOhm filled the panel) */
+    range_of(a, 1, n, 1, &y0, &y1);
     plot_panel(c, 0, x0, x1, y0, y1, "time [s]", "resistance R [mΩ]", 1);
     plot_line(c, PLOT_S_A, "r_mohm", thermal ? "internal resistance R(SOC, T)"
                                              : "internal resistance R(SOC)", t, r, n);

@@ -37,6 +37,9 @@ check "torque: no working point at 0 rpm with a torque" \
   awk -F, '($1 == "torque_motor_Nm" || $1 == "torque_motor_derated_Nm") && $2 == 0 && $3 != 0 { bad = 1 } END { exit bad }' "$TMP/torque.csv"
 check "efficiency: no working point at 0 rpm with a torque" \
   awk -F, '($1 == "torque_motor_Nm" || $1 == "torque_motor_derated_Nm") && $2 == 0 && $3 != 0 { bad = 1 } END { exit bad }' "$TMP/efficiency.csv"
+# the battery's resistance axis starts at 0 (a 0.06 mOhm change is shown as small)
+check "battery: the resistance panel's axis starts at 0" \
+  awk -F, '$1 == "axis_y" && $2 == 0 { found = 1; if ($3 != 0) bad = 1 } END { exit !(found && !bad) }' "$TMP/battery.csv"
 # the kinds the help lists are the kinds tested here
 "$LEVSIM" plot --help > "$TMP/help.txt"
 listed=$(awk '/^kinds:/ { on = 1; next } /^options:/ { on = 0 } on && /^  [a-z]/ { print $1 }' "$TMP/help.txt" | sort | tr '\n' ' ')
