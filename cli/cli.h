@@ -123,9 +123,15 @@ int cli_note_input(const char *path, lev_error *err);
 /* Reads standard input whole (at most 512 MiB) into a NUL-terminated
  * malloc'd buffer: LEV_OK or an error in err. */
 int cli_read_stdin(char **text, lev_error *err);
+/* The path a reader opens for an input argument: "-" is standard input. */
+const char *cli_input_path(const char *path);
 /* Writes s as a JSON string: quoted, escaped, bytes that are not UTF-8 as
  * U+FFFD; every JSON writer of levsim uses it for text. */
 void cli_json_string(FILE *f, const char *s);
+/* A JSON number, null when it is not finite. */
+void cli_json_value(FILE *f, double x);
+/* One member "  \"key\": number," of an object (no comma when last). */
+void cli_json_num(FILE *f, const char *key, double x, int last);
 
 /* Flushes standard output; 0, or -1 after a message naming the error. */
 int cli_stdout_check(void);

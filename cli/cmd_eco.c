@@ -43,18 +43,6 @@ static const char ECO_HELP[] =
     "Exit status: 0 ok; 1 usage; 2 unusable input, or a budget the vehicle\n"
     "cannot meet within the limits; 4 output error.\n";
 
-static void jnum(FILE *f, const char *key, double x, int comma)
-{
-    fprintf(f, "  ");
-    cli_json_string(f, key);
-    fputs(": ", f);
-    if (isfinite(x))
-        cli_put_g10(f, x);
-    else
-        fputs("null", f);
-    fputs(comma ? ",\n" : "\n", f);
-}
-
 static const char *const FLOW_NAMES[] = {
     "aerodynamic drag", "rolling resistance", "grade", "friction brakes",
     "motor and inverter losses", "battery losses", "driveline losses",
@@ -276,12 +264,12 @@ int cmd_eco(int argc, char **argv)
         fputs(",\n  \"cycle\": ", f);
         cli_json_string(f, c.name);
         fputs(",\n", f);
-        jnum(f, "time_budget", eo.time_budget, 1);
+        cli_json_num(f, "time_budget", eo.time_budget, 0);
         int nk = lev_eco_key_count();
         double vals[64];
         lev_eco_values(r, vals, nk < 64 ? nk : 64);
         for (int k = 0; k < nk && k < 64; k++)
-            jnum(f, lev_eco_key(k), vals[k], k + 1 < nk);
+            cli_json_num(f, lev_eco_key(k), vals[k], k + 1 >= nk);
         fputs("}\n", f);
         if (cli_out_close(&o)) {
             rc = EXIT_OUTPUT;

@@ -406,10 +406,7 @@ int cmd_estimate(int argc, char **argv)
         fputs(",\n  \"forgetting\": ", f);
         cli_put_g10(f, forgetting);
         fputs(",\n  \"ns_per_sample\": ", f);
-        if (samples && secs > 0.0)
-            cli_put_g10(f, 1e9 * secs / (double)samples);
-        else
-            fputs("null", f);
+        cli_json_value(f, samples && secs > 0.0 ? 1e9 * secs / (double)samples : NAN);
         fputs(",\n  \"points\": [\n", f);
         for (int k = 0; k < nf; k++) {
             fputs("    {\"fraction\": ", f);
@@ -421,10 +418,7 @@ int cmd_estimate(int argc, char **argv)
             double vals[4] = {o_med[k][0], o_med[k][1], o_p90[k][0], o_p90[k][1]};
             for (int q = 0; q < 4; q++) {
                 fprintf(f, ", \"%s\": ", names[q]);
-                if (isfinite(vals[q]))
-                    cli_put_g10(f, vals[q]);
-                else
-                    fputs("null", f);
+                cli_json_value(f, vals[q]);
             }
             fprintf(f, ", \"inside_band\": %zu, \"judged\": %zu}%s\n", o_in[k],
                     o_n[k], k + 1 < nf ? "," : "");

@@ -26,7 +26,7 @@ int cli_log_read_clean(const char *path, const char *mapping_file,
     if (!rc)
         rc = cli_note_input(path, err);
     if (!rc) /* "-": standard input */
-        rc = lev_log_load(strcmp(path, "-") == 0 ? "/dev/stdin" : path, &m, raw, err);
+        rc = lev_log_load(cli_input_path(path), &m, raw, err);
     if (!rc)
         rc = lev_log_clean(raw, co, clean, rep, err);
     return rc;

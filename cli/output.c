@@ -133,6 +133,11 @@ int cli_note_input(const char *path, lev_error *err)
     return LEV_OK;
 }
 
+const char *cli_input_path(const char *path)
+{
+    return path && strcmp(path, "-") == 0 ? "/dev/stdin" : path;
+}
+
 int cli_read_stdin(char **text, lev_error *err)
 {
     const size_t max = (size_t)512 << 20;
@@ -645,15 +650,21 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
     return cli_out_close(&o);
 }
 
-static void jnum(FILE *f, const char *key, double x, int last)
+void cli_json_value(FILE *f, double x)
 {
-    if (isfinite(x)) {
-        fprintf(f, "  \"%s\": ", key);
+    if (isfinite(x))
         cli_put_g10(f, x);
-        fputs(last ? "\n" : ",\n", f);
-    }
     else
-        fprintf(f, "  \"%s\": null%s\n", key, last ? "" : ",");
+        fputs("null", f);
+}
+
+void cli_json_num(FILE *f, const char *key, double x, int last)
+{
+    fputs("  ", f);
+    cli_json_string(f, key);
+    fputs(": ", f);
+    cli_json_value(f, x);
+    fputs(last ? "\n" : ",\n", f);
 }
 
 /* Length of the valid UTF-8 sequence at s (1 to 4), 0 when it is not one
@@ -744,7 +755,7 @@ int write_summary_json(const char *path, const lev_vehicle *v,
         return -1;
     }
     for (int k = 0; k < n; k++)
-        jnum(f, lev_summary_key(k), values[k], k == n - 1);
+        cli_json_num(f, lev_summary_key(k), values[k], k == n - 1);
     fputs("}\n", f);
     return cli_out_close(&out);
 }

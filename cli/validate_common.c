@@ -72,9 +72,8 @@ size_t vc_load_trips(char **paths, size_t n, const lev_log_mapping *m,
     int dashes = 0;
     for (size_t i = 0; use && i < n; i++) {
         status[i] = cli_note_input(paths[i], &errs[i]);
-        use[i] = paths[i];
-        if (strcmp(paths[i], "-") == 0) {
-            use[i] = "/dev/stdin";
+        use[i] = cli_input_path(paths[i]);
+        if (use[i] != paths[i]) {
             if (dashes++ && !status[i]) {
                 lev_error_clear(&errs[i]);
                 snprintf(errs[i].message, sizeof errs[i].message,

@@ -537,7 +537,10 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
         part_solve(p, 0.0, Ja, Jb);
         if (!isfinite(p->t_dp))
             p->kept = 1; /* no path on the grids joins its ends */
-        if (!p->kept && p->t_dp > limit) {
+        /* slower than its share at lambda 0: the price of time is raised
+         * until it is fast enough, then found by bisection */
+        int priced = !p->kept && p->t_dp > limit;
+        if (priced) {
             for (;;) {
                 part_solve(p, hi, Ja, Jb);
                 if (p->t_dp <= limit)
@@ -557,7 +560,7 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
             p->e_dp = e;
             p->t_dp = p->t_orig;
             r->kept++;
-        } else if (p->t_dp > limit - 1e-9 || hi > 1.0) {
+        } else if (priced) {
             for (int it = 0; it < 40 && hi - lo > 1e-6 * hi; it++) {
                 double mid = 0.5 * (lo + hi);
                 part_solve(p, mid, Ja, Jb);

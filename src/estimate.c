@@ -492,6 +492,18 @@ static void predict(const lev_estimator *e, double x0, double x1, double *mean,
     *sd = sqrt(var + me * me);
 }
 
+/* The energy to the floor, as e_used counts it: chemical, less the share
+ * the model loses in the pack when it is terminal energy. */
+static double available_J(const lev_estimator *e)
+{
+    double avail = chem_at(e, e->soc) - chem_at(e, e->soc_floor);
+    if (avail < 0.0)
+        avail = 0.0;
+    if (e->source != 1 && e->e_model_chem_J > 0.0 && e->e_model_term_J > 0.0)
+        avail *= e->e_model_term_J / e->e_model_chem_J;
+    return avail;
+}
+
 void lev_estimator_query(const lev_estimator *e, const lev_route *r,
                          lev_estimate *out)
 {
@@ -512,13 +524,7 @@ void lev_estimator_query(const lev_estimator *e, const lev_route *r,
         out->e_used_J = e->e_meas_J;
     else if (e->source == 1)
         out->e_used_J = chem_at(e, e->soc_start) - chem_at(e, e->soc);
-    /* the energy to the floor, as e_used counts it: chemical, less the
-     * share the model loses in the pack when it is terminal energy */
-    double avail = chem_at(e, e->soc) - chem_at(e, e->soc_floor);
-    if (avail < 0.0)
-        avail = 0.0;
-    if (e->source != 1 && e->e_model_chem_J > 0.0 && e->e_model_term_J > 0.0)
-        avail *= e->e_model_term_J / e->e_model_chem_J;
+    double avail = available_J(e);
     out->e_available_J = avail;
     out->wh_per_km_recent = e->rec_d_m > 1.0 ? (e->rec_e_J / 3600.0) /
                                                    (e->rec_d_m / 1000.0)
@@ -578,12 +584,10 @@ void lev_estimator_range_on(const lev_estimator *e, const lev_route *r,
     double x0 = e->source == 1 ? r->e_chem_J[last] : r->e_battery_J[last];
     double mean, sd;
     predict(e, x0, r->time_s[last], &mean, &sd);
-    lev_estimate q;
-    lev_estimator_query(e, NULL, &q);
     if (!(mean > 0.0))
         return;
     double km_per_J = (r->distance_m[last] / 1000.0) / mean;
-    range_km[LEV_EST_P50] = q.e_available_J * km_per_J;
+    range_km[LEV_EST_P50] = available_J(e) * km_per_J;
     double rel = sd / mean;
     range_km[LEV_EST_P10] = range_km[LEV_EST_P50] / (1.0 + Z90 * rel);
     range_km[LEV_EST_P90] = range_km[LEV_EST_P50] / fmax(1.0 - Z90 * rel, 0.05);

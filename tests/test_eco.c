@@ -85,7 +85,8 @@ static void one(const lev_model *m, const char *cycle, lev_eco_result *r)
                worst_down, amax, dmax);
         /* the programme's cost model is the run's (at the step's mean speed;
          * the thesis's end-speed point charges a long step's inertia more
-         * than 1 s steps do, and only the run's figures are reported) */
+         * than 1 s steps do, and only the run's figures are reported);
+         * measured at most 5.1 % (changchun, Artemis urban), hence 6 % */
         if (k == 0 && e0 > 0.0 && m->veh.speed_point == LEV_SPEED_MID)
             CHECK_(fabs(r->e_dp_J - e[k]) <= 0.06 * e[k] + 3.6e3,
                    "%s: the programme says %.1f Wh, the run %.1f", cycle,
