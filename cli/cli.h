@@ -5,6 +5,7 @@
 #include "levsim/levsim.h"
 #include "levsim/procedure.h"
 
+#include <stdint.h>
 #include <stdio.h>
 
 /* Exit codes of the command. */
@@ -140,9 +141,18 @@ int cli_stdout_check(void);
 void cli_put_g10(FILE *f, double x);
 
 int write_steps_csv(const char *path, const lev_step *steps, size_t n);
-/* Its header and one row, for a writer that streams the steps. */
-void cli_steps_csv_header(FILE *f);
-void cli_steps_csv_row(FILE *f, const lev_step *s);
+/* The same for a writer that streams the steps: begin writes the header,
+ * each row one step (the writer keeps each column's last text). */
+#define CLI_STEPS_CSV_NUMBERS 48
+typedef struct cli_steps_csv {
+    FILE *f;
+    int have;
+    uint64_t last[CLI_STEPS_CSV_NUMBERS];
+    unsigned char len[CLI_STEPS_CSV_NUMBERS];
+    char text[CLI_STEPS_CSV_NUMBERS][32];
+} cli_steps_csv;
+void cli_steps_csv_begin(cli_steps_csv *w, FILE *f);
+void cli_steps_csv_row(cli_steps_csv *w, const lev_step *s);
 /* The range test's repetitions (levsim range --table, the report's
  * range_table.csv): the columns of lev_range_row_key. */
 int write_range_table_csv(const char *path, const lev_range_cycle *rows, size_t n);

@@ -86,6 +86,7 @@ int cmd_run(int argc, char **argv)
     lev_cycle cyc = {0};
     lev_model *model = malloc(sizeof *model);
     cli_out steps_out;
+    static cli_steps_csv steps_csv;
     int have_out = 0;
     lev_summary sum;
     int st = model ? LEV_OK : LEV_E_NOMEM;
@@ -113,9 +114,9 @@ int cmd_run(int argc, char **argv)
             goto done;
         }
         have_out = 1;
-        cli_steps_csv_header(steps_out.f);
+        cli_steps_csv_begin(&steps_csv, steps_out.f);
     }
-    st = out ? lev_run_stream(model, &cyc, &opts, stream_step, steps_out.f, &sum,
+    st = out ? lev_run_stream(model, &cyc, &opts, stream_step, &steps_csv, &sum,
                               &err)
              : lev_run(model, &cyc, &opts, NULL, &sum, &err);
     if (st && st != LEV_E_DEPLETED) {

@@ -576,29 +576,24 @@ static const char *const FLAG_NAMES[] = {
     "temp_outside", "aux_limit", "regen_motor", "regen_charge",
     "regen_decel", "regen_fade"};
 
-static void write_flags(FILE *f, unsigned flags)
+/* The flags as name|name..., into p; returns the end. */
+static char *put_flags(char *p, unsigned flags)
 {
     int any = 0;
     for (unsigned b = 0; b < sizeof FLAG_NAMES / sizeof *FLAG_NAMES; b++) {
         if (flags & (1u << b)) {
             if (any)
-                fputc('|', f);
-            fputs(FLAG_NAMES[b], f);
+                *p++ = '|';
+            size_t n = strlen(FLAG_NAMES[b]);
+            memcpy(p, FLAG_NAMES[b], n);
+            p += n;
             any = 1;
         }
     }
+    return p;
 }
 
-/* Never let a non-finite number into a file: the model guards against
- * them, and this is the last line of defence (written as empty). */
-static void num(FILE *f, double x)
-{
-    fputc(',', f);
-    if (isfinite(x))
-        cli_put_g10(f, x);
-}
-
-void cli_steps_csv_header(FILE *f)
+static void steps_csv_header(FILE *f)
 {
     fputs("time_s,speed_target_mps,speed_mps,speed_target_kmh,speed_kmh,"
           "accel_mps2,grade_rad,f_roll_N,f_grade_N,f_aero_N,f_inertia_N,"
@@ -613,10 +608,22 @@ void cli_steps_csv_header(FILE *f)
           "current_soc_A,flags\n", f);
 }
 
-void cli_steps_csv_row(FILE *f, const lev_step *s)
+void cli_steps_csv_begin(cli_steps_csv *w, FILE *f)
 {
-    cli_put_g10(f, s->time_s);
-    const double row[] = {
+    memset(w, 0, sizeof *w);
+    w->f = f;
+    steps_csv_header(f);
+}
+
+/* One row is formatted into a buffer and written with one call.  A column
+ * whose value is the same double as on the row before (a grade, an
+ * ambient, a constant load, a ratio held) reuses its text; a non-finite
+ * number (the model guards against them: this is the last line of
+ * defence) is written as empty. */
+void cli_steps_csv_row(cli_steps_csv *w, const lev_step *s)
+{
+    const double row[CLI_STEPS_CSV_NUMBERS] = {
+        s->time_s,
         s->speed_target_mps, s->speed_mps, s->speed_target_mps * 3.6,
         s->speed_mps * 3.6, s->accel_mps2, s->grade_rad, s->f_roll_N,
         s->f_grade_N, s->f_aero_N, s->f_inertia_N, s->f_total_N,
@@ -632,11 +639,26 @@ void cli_steps_csv_row(FILE *f, const lev_step *s)
         s->loss_friction_W, s->peak_timer_s, s->ambient_C,
         s->battery_temp_C, s->p_climate_W, s->heat_to_env_W,
         s->current_soc_A};
-    for (size_t k = 0; k < sizeof row / sizeof *row; k++)
-        num(f, row[k]);
-    fputc(',', f);
-    write_flags(f, s->flags);
-    fputc('\n', f);
+    char line[CLI_STEPS_CSV_NUMBERS * 26 + 256], *p = line;
+    for (int k = 0; k < CLI_STEPS_CSV_NUMBERS; k++) {
+        if (k)
+            *p++ = ',';
+        uint64_t bits;
+        memcpy(&bits, &row[k], sizeof bits);
+        if (!w->have || bits != w->last[k]) {
+            w->last[k] = bits;
+            w->len[k] = isfinite(row[k])
+                            ? (unsigned char)lev_format_double(row[k], 10, w->text[k])
+                            : 0;
+        }
+        memcpy(p, w->text[k], 24);
+        p += w->len[k];
+    }
+    w->have = 1;
+    *p++ = ',';
+    p = put_flags(p, s->flags);
+    *p++ = '\n';
+    fwrite(line, 1, (size_t)(p - line), w->f);
 }
 
 int write_steps_csv(const char *path, const lev_step *steps, size_t n)
@@ -644,9 +666,10 @@ int write_steps_csv(const char *path, const lev_step *steps, size_t n)
     cli_out o;
     if (cli_out_open(&o, path))
         return -1;
-    cli_steps_csv_header(o.f);
+    cli_steps_csv w;
+    cli_steps_csv_begin(&w, o.f);
     for (size_t i = 0; i < n; i++)
-        cli_steps_csv_row(o.f, &steps[i]);
+        cli_steps_csv_row(&w, &steps[i]);
     return cli_out_close(&o);
 }
 
