@@ -47,6 +47,56 @@ static void stream_step(void *user, size_t index, const lev_step *s)
     cli_steps_csv_row(user, s);
 }
 
+/* The run of a cycle as it is read: every sample through a runner; after
+ * a stop (the SOC floor) the samples that follow still give the last
+ * steps their trace band, as in a run of the whole cycle. */
+static int run_streamed(const lev_model *model, lev_cycle_reader *reader,
+                        double dt, const lev_vehicle *veh,
+                        const lev_run_options *opts,
+                        lev_run_step_fn fn, void *user, lev_summary *sum,
+                        lev_error *err)
+{
+    lev_runner *run = lev_runner_new(model, opts, dt, lev_cycle_reader_name(reader),
+                                     fn, user, err);
+    if (!run)
+        return LEV_E_INVALID;
+    int st = LEV_OK, has_grade = lev_cycle_reader_has_grade(reader);
+    for (;;) {
+        double v, g;
+        int got = 0;
+        st = lev_cycle_reader_next(reader, &v, &g, &got, err);
+        if (st || !got)
+            break;
+        st = lev_runner_push(run, v, has_grade ? g : veh->grade_rad,
+                             veh->ambient_C, NAN, NULL, err);
+        if (st)
+            break;
+    }
+    if (st == LEV_E_DEPLETED) {
+        /* the rest of the file is still read: a bad row after the point
+         * where the battery ran out is reported, as for a held cycle */
+        lev_error bad;
+        int more = 1;
+        for (;;) {
+            double v, g;
+            int got = 0;
+            int rs = lev_cycle_reader_next(reader, &v, &g, &got, &bad);
+            if (rs) {
+                *err = bad;
+                st = rs;
+                break;
+            }
+            if (!got)
+                break;
+            if (more)
+                more = lev_runner_after(run, v);
+        }
+    }
+    int fin = lev_runner_finish(run, sum, st ? NULL : err);
+    lev_runner_free(run);
+    return st ? st : fin;
+}
+
 int cmd_run(int argc, char **argv)
 {
     const char *vehicle = NULL, *cycle = NULL, *out = NULL, *json = NULL;
@@ -84,6 +134,7 @@ int cmd_run(int argc, char **argv)
     static lev_vehicle veh; /* 150 KB: not on the stack */
     lev_vehicle_derived derived;
     lev_cycle cyc = {0};
+    lev_cycle_reader *reader = NULL;
     lev_model *model = malloc(sizeof *model);
     cli_out steps_out;
     static cli_steps_csv steps_csv;
@@ -96,8 +147,24 @@ int cmd_run(int argc, char **argv)
         rc = EXIT_USAGE;
         goto done;
     }
-    if (!st)
+    /* a cycle file (or standard input) is read as it is run: memory does
+     * not grow with its length; a built-in cycle is held */
+    int from_stdin = cycle && strcmp(cycle, "-") == 0;
+    if (!st && (from_stdin || cli_cycle_file(cycle))) {
+        st = from_stdin ? LEV_OK : cli_note_input(cycle, &err);
+        if (!st) {
+            reader = lev_cycle_reader_open(from_stdin ? NULL : cycle,
+                                           from_stdin ? stdin : NULL, dt, &err);
+            if (!reader)
+                st = LEV_E_INVALID;
+        }
+        if (reader) {
+            snprintf(cyc.name, sizeof cyc.name, "%s", lev_cycle_reader_name(reader));
+            cyc.dt_s = dt;
+        }
+    } else if (!st) {
         st = cli_load_cycle(cycle, dt, &cyc, &err);
+    }
     if (!st)
         st = lev_model_init(model, &veh, &err);
     if (st) {
@@ -116,9 +183,13 @@ int cmd_run(int argc, char **argv)
         have_out = 1;
         cli_steps_csv_begin(&steps_csv, steps_out.f);
     }
-    st = out ? lev_run_stream(model, &cyc, &opts, stream_step, &steps_csv, &sum,
-                              &err)
-             : lev_run(model, &cyc, &opts, NULL, &sum, &err);
+    if (reader)
+        st = run_streamed(model, reader, dt, &veh, &opts, out ? stream_step : NULL,
+                          &steps_csv, &sum, &err);
+    else
+        st = out ? lev_run_stream(model, &cyc, &opts, stream_step, &steps_csv,
+                                  &sum, &err)
+                 : lev_run(model, &cyc, &opts, NULL, &sum, &err);
     if (st && st != LEV_E_DEPLETED) {
         fprintf(stderr, "levsim run: %s\n", err.message);
         rc = EXIT_INPUT;
@@ -158,6 +229,7 @@ done:
     if (have_out)
         cli_out_abort(&steps_out); /* a failed run leaves no file */
     free(model);
+    lev_cycle_reader_close(reader);
     lev_cycle_free(&cyc);
     return rc;
 }

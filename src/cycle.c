@@ -5,6 +5,7 @@
 #include "csv.h"
 
 #include <ctype.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -203,23 +204,11 @@ typedef struct csv_header {
     int speed_role, grade_role;
 } csv_header;
 
-/* The raw samples, as read. */
-typedef struct csv_data {
-    size_t n, cap;
-    double *t_s;   /* shifted so that t_s[0] = 0 at the end */
-    double *v_mps;
-    double *g;     /* grade_rad, or elevation_m before conversion */
-    int *line;     /* file line of each sample (for messages) */
-} csv_data;
-
-static void csv_data_free(csv_data *d)
-{
-    free(d->t_s);
-    free(d->v_mps);
-    free(d->g);
-    free(d->line);
-    memset(d, 0, sizeof *d);
-}
+/* One sample as read (time not yet shifted), with its file line. */
+typedef struct raw_sample {
+    double t, v, g; /* s, m/s, grade_rad (elevation_m before conversion) */
+    int line;
+} raw_sample;
 
 /* Explains a record that has no comma where one is expected. */
 static int separator_error(lev_error *err, const csv_reader *r, int line,
@@ -306,27 +295,6 @@ static int parse_header(const csv_reader *r, const csv_field *f, int nf,
     return LEV_OK;
 }
 
-static int grow(csv_data *d)
-{
-    size_t cap = d->cap ? d->cap * 2 : 256;
-    double *t = realloc(d->t_s, cap * sizeof *t);
-    if (t)
-        d->t_s = t;
-    double *v = realloc(d->v_mps, cap * sizeof *v);
-    if (v)
-        d->v_mps = v;
-    double *g = realloc(d->g, cap * sizeof *g);
-    if (g)
-        d->g = g;
-    int *l = realloc(d->line, cap * sizeof *l);
-    if (l)
-        d->line = l;
-    if (!t || !v || !g || !l)
-        return LEV_E_NOMEM;
-    d->cap = cap;
-    return LEV_OK;
-}
-
 /* Parses one numeric field. */
 static int parse_number(const csv_field *fd, double *out, const csv_reader *r,
                         const char *col, lev_error *err)
@@ -358,8 +326,10 @@ static int parse_number(const csv_field *fd, double *out, const csv_reader *r,
     return LEV_OK;
 }
 
+/* One row into *out; prev: the row before (NULL for the first). */
 static int parse_row(const csv_reader *r, const csv_field *f, int nf,
-                     const csv_header *h, csv_data *d, lev_error *err)
+                     const csv_header *h, const raw_sample *prev,
+                     raw_sample *out, lev_error *err)
 {
     const char *file = r->file;
     if (nf != h->ncols) {
@@ -388,11 +358,11 @@ static int parse_row(const csv_reader *r, const csv_field *f, int nf,
     double v = val[h->speed_col];
     const char *tname = h->name[h->time_col];
     const char *vname = h->name[h->speed_col];
-    if (d->n > 0 && !(t > d->t_s[d->n - 1]))
+    if (prev && !(t > prev->t))
         return lev_fail(err, LEV_E_INVALID, file, r->line, tname,
                         "time %g s is not after %g s of line %d: time must "
                         "increase strictly",
-                        t, d->t_s[d->n - 1], d->line[d->n - 1]);
+                        t, prev->t, prev->line);
     double v_kmh = h->speed_role == COL_SPEED_KMH ? v : v * 3.6;
     if (v < 0.0)
         return lev_fail(err, LEV_E_INVALID, file, r->line, vname,
@@ -434,171 +404,541 @@ static int parse_row(const csv_reader *r, const csv_field *f, int nf,
         }
     }
 
-    if (d->n == d->cap && grow(d))
-        return lev_fail(err, LEV_E_NOMEM, file, r->line, "",
-                        "out of memory");
-    d->t_s[d->n] = t;
-    d->v_mps[d->n] = h->speed_role == COL_SPEED_KMH ? v / 3.6 : v;
-    d->g[d->n] = g;
-    d->line[d->n] = r->line;
-    d->n++;
+    out->t = t;
+    out->v = h->speed_role == COL_SPEED_KMH ? v / 3.6 : v;
+    out->g = g;
+    out->line = r->line;
     return LEV_OK;
 }
 
-/* Elevation to grade, on the raw samples.  The grade of sample i is the
- * slope of the step that ends there: alpha_i = atan(dz / ds) with
- * dz = z_i - z_(i-1) and ds = (v_(i-1) + v_i) / 2 * (t_i - t_(i-1)) from the
- * speed trace.  A step shorter than 1 mm keeps the previous grade (its dz is
- * ignored); samples before the first moving step take that step's grade, so
- * a vehicle standing at the start already sees the hill ahead; a trace that
- * never moves has grade 0. */
-static int elevation_to_grade(csv_data *d, const char *file,
-                              const char *col, lev_error *err)
+/* ------------------------------------------------------------------ */
+/* The reader: rows (or given samples) in, samples at t = k dt out      */
+/* ------------------------------------------------------------------ */
+
+/* One reader serves every cycle levsim reads: a file read in blocks as it
+ * is run (lev_cycle_reader_open: memory does not grow with its length), a
+ * text in memory, or arrays of samples; lev_cycle_load,
+ * lev_cycle_parse_csv, lev_cycle_from_samples and the built-in cycles
+ * collect what it gives into a lev_cycle.
+ *
+ * The samples as read are shifted to start at 0 and, for an elevation
+ * column, turned into grades: the grade of sample i is the slope of the
+ * step that ends there, alpha_i = atan(dz / ds) with dz = z_i - z_(i-1) and
+ * ds = (v_(i-1) + v_i) / 2 * (t_i - t_(i-1)) from the speed trace.  A step
+ * shorter than 1 mm keeps the previous grade (its dz is ignored); samples
+ * before the first moving step take that step's grade, so a vehicle
+ * standing at the start already sees the hill ahead (they are held until
+ * it comes); a trace that never moves has grade 0.  Then they are
+ * resampled linearly onto t = k dt, up to the last sample's time. */
+
+#define CYCLE_BLOCK 65536                /* bytes read at a time          */
+#define CYCLE_LINE_MAX ((size_t)1 << 24) /* a longer line is refused      */
+#define CYCLE_STREAM_SAMPLES_MAX 1e10    /* a cycle read as it is run     */
+
+enum { SRC_MEM, SRC_FILE, SRC_ARRAYS };
+
+struct lev_cycle_reader {
+    int src;
+    /* text: the whole of it (memory), or a block of whole lines (file) */
+    FILE *f;
+    int own_file;
+    char *buf;
+    size_t cap, len, cut;
+    char saved;
+    int eof, header_done;
+    csv_reader rd;
+    csv_header h;
+    int header_line, last_line;
+    /* arrays */
+    size_t a_n, a_i;
+    const double *a_t, *a_v, *a_g;
+    char file[256];
+    char name[64];
+    double dt, max_samples;
+    int with_grade, elevation;
+    char grade_name[32], time_name[32];
+    /* the samples read so far */
+    size_t n_read;
+    raw_sample prev;     /* the last one, as read                         */
+    double t0, t_prev;   /* the first time; the last one, shifted         */
+    double z_prev, g_prev;
+    int moved;           /* an elevation cycle's first moving step seen   */
+    /* samples whose grade is known, waiting for the resampler */
+    raw_sample *q;
+    size_t q_head, q_n, q_cap;
+    /* the resampler: the segment (a, b) and the next output index */
+    raw_sample a, b;
+    int have_a, have_b, at_end;
+    size_t k, n_out;
+};
+
+static int q_push(lev_cycle_reader *r, raw_sample s, lev_error *err)
 {
-    double prev = 0.0;
-    double z_prev = d->g[0];
-    size_t first = 0; /* first sample with a known grade, 0: none yet */
-    for (size_t i = 1; i < d->n; i++) {
-        double ds = 0.5 * (d->v_mps[i - 1] + d->v_mps[i]) *
-                    (d->t_s[i] - d->t_s[i - 1]);
-        double z = d->g[i];
-        if (ds >= CYCLE_DS_MIN_M) {
-            prev = atan((z - z_prev) / ds);
-            /* as for a grade column: no slope the model refuses */
-            if (!(fabs(prev) < CYCLE_GRADE_MAX_RAD))
-                return lev_fail(err, LEV_E_INVALID, file, d->line[i], col,
-                                "the elevation changes by %g m over the %g m "
-                                "driven since line %d: a slope of %.4g %%, "
-                                "steeper than the %.4g %% (%g rad) the model "
-                                "takes",
-                                z - z_prev, ds, d->line[i - 1],
-                                100.0 * (z - z_prev) / ds,
-                                100.0 * tan(CYCLE_GRADE_MAX_RAD),
-                                CYCLE_GRADE_MAX_RAD);
-            if (!first)
-                first = i;
-        }
-        z_prev = z;
-        d->g[i] = prev;
+    if (r->q_n == 0)
+        r->q_head = 0;
+    if (r->q_head + r->q_n == r->q_cap) {
+        size_t cap = r->q_cap ? r->q_cap * 2 : 16;
+        raw_sample *q = realloc(r->q, cap * sizeof *q);
+        if (!q)
+            return lev_fail(err, LEV_E_NOMEM, r->file, s.line, "",
+                            "out of memory");
+        r->q = q;
+        r->q_cap = cap;
     }
-    if (first) {
-        for (size_t i = 0; i < first; i++)
-            d->g[i] = d->g[first];
+    r->q[r->q_head + r->q_n++] = s;
+    return LEV_OK;
+}
+
+/* A sample as read (s.t unshifted): the checks that need the samples
+ * before it, the shift, the grade; then to the resampler's queue. */
+static int take_sample(lev_cycle_reader *r, raw_sample s, lev_error *err)
+{
+    if (r->n_read == 0) {
+        r->t0 = s.t;
     } else {
-        for (size_t i = 0; i < d->n; i++)
-            d->g[i] = 0.0;
-    }
-    return LEV_OK;
-}
-
-/* Linear resampling of the raw samples (t_s[0] = 0) onto t = k * dt. */
-static void resample(const csv_data *d, lev_cycle *c, int with_grade)
-{
-    double t_end = d->t_s[d->n - 1];
-    size_t j = 0;
-    for (size_t k = 0; k < c->n; k++) {
-        double t = (double)k * c->dt_s;
-        if (t > t_end)
-            t = t_end;
-        while (j + 2 < d->n && d->t_s[j + 1] <= t)
-            j++;
-        double ta = d->t_s[j], tb = d->t_s[j + 1];
-        double w = (t - ta) / (tb - ta);
-        if (w < CYCLE_NODE_EPS)
-            w = 0.0;
-        else if (w > 1.0 - CYCLE_NODE_EPS)
-            w = 1.0;
-        c->speed_mps[k] = w == 1.0 ? d->v_mps[j + 1]
-                                   : d->v_mps[j] + w * (d->v_mps[j + 1] -
-                                                        d->v_mps[j]);
-        if (with_grade)
-            c->grade_rad[k] = w == 1.0 ? d->g[j + 1]
-                                       : d->g[j] + w * (d->g[j + 1] - d->g[j]);
-    }
-}
-
-/* The samples read (by the CSV reader or from arrays) into the cycle:
- * shifted to start at 0, elevation turned into grade, resampled to dt_s.
- * Frees d.  last_line: where a too-short cycle is reported. */
-static int finish_cycle(csv_data *d, const char *file, const char *name,
-                        double dt_s, int with_grade, int elevation,
-                        const char *grade_name, const char *time_name,
-                        int last_line, lev_cycle *out, lev_error *err)
-{
-    int rc;
-    if (d->n < 2) {
-        size_t found = d->n;
-        csv_data_free(d);
-        return lev_fail(err, LEV_E_INVALID, file,
-                        last_line, "",
-                        "a cycle needs at least 2 samples, found %zu", found);
-    }
-
-    /* the cycle starts at 0 whatever the first time in the file */
-    double t0 = d->t_s[0], t_last = d->t_s[d->n - 1];
-    for (size_t i = 0; i < d->n; i++)
-        d->t_s[i] -= t0;
-    double t_end = d->t_s[d->n - 1];
-    if (!isfinite(t_end)) { /* was reported as "a inf s cycle" */
-        csv_data_free(d);
-        return lev_fail(err, LEV_E_INVALID, file, 0, "time_s",
-                        "the times run from %g s to %g s: a span beyond the "
-                        "range of a double",
-                        t0, t_last);
-    }
-    if (t_end / dt_s > CYCLE_SAMPLES_MAX) {
-        csv_data_free(d);
-        return lev_fail(err, LEV_E_INVALID, file, 0, "dt_s",
-                        "a %g s cycle at a %g s step needs more than %.0f "
-                        "samples",
-                        t_end, dt_s, CYCLE_SAMPLES_MAX);
-    }
-    /* The shift rounds: two times the file gives apart can become equal
-     * (rows at -9e7, 1e-9 and 2e-9 s), and resample() would then divide
-     * 0 by 0 and put a NaN speed into the cycle (found in review while
-     * writing the fuzz target, which now checks every speed: fuzz/crashes/
-     * cycle_csv/shift-equal-times-nan.csv). */
-    for (size_t i = 1; i < d->n; i++) {
-        if (!(d->t_s[i] > d->t_s[i - 1])) {
-            int line = d->line[i], prev = d->line[i - 1];
-            csv_data_free(d);
-            return lev_fail(err, LEV_E_INVALID, file, line, time_name,
+        double t = s.t - r->t0;
+        if (!isfinite(t)) /* was reported as "a inf s cycle" */
+            return lev_fail(err, LEV_E_INVALID, r->file, 0, r->time_name,
+                            "the times run from %g s to %g s: a span beyond "
+                            "the range of a double",
+                            r->t0, s.t);
+        if (t / r->dt > r->max_samples)
+            return lev_fail(err, LEV_E_INVALID, r->file, 0, "dt_s",
+                            "a %g s cycle at a %g s step needs more than %.0f "
+                            "samples",
+                            t, r->dt, r->max_samples);
+        /* The shift rounds: two times the file gives apart can become
+         * equal (rows at -9e7, 1e-9 and 2e-9 s), and the resampler would
+         * then divide 0 by 0 and put a NaN speed into the cycle (found in
+         * review while writing the fuzz target, which now checks every
+         * speed: fuzz/crashes/cycle_csv/shift-equal-times-nan.csv). */
+        if (!(t > r->t_prev))
+            return lev_fail(err, LEV_E_INVALID, r->file, s.line, r->time_name,
                             "time is too close to that of line %d to be told "
                             "apart once the cycle is shifted to start at 0 "
                             "(the first time is %g s)",
-                            prev, t0);
+                            r->prev.line, r->t0);
+    }
+    raw_sample sh = s;
+    sh.t = s.t - r->t0;
+    int held = 0;
+    if (r->elevation) {
+        double z = s.g;
+        if (r->n_read == 0) {
+            held = 1;
+        } else {
+            double ds = 0.5 * (r->prev.v + s.v) * (sh.t - r->t_prev);
+            if (ds >= CYCLE_DS_MIN_M) {
+                r->g_prev = atan((z - r->z_prev) / ds);
+                /* as for a grade column: no slope the model refuses */
+                if (!(fabs(r->g_prev) < CYCLE_GRADE_MAX_RAD))
+                    return lev_fail(err, LEV_E_INVALID, r->file, s.line,
+                                    r->grade_name,
+                                    "the elevation changes by %g m over the %g "
+                                    "m driven since line %d: a slope of %.4g "
+                                    "%%, steeper than the %.4g %% (%g rad) the "
+                                    "model takes",
+                                    z - r->z_prev, ds, r->prev.line,
+                                    100.0 * (z - r->z_prev) / ds,
+                                    100.0 * tan(CYCLE_GRADE_MAX_RAD),
+                                    CYCLE_GRADE_MAX_RAD);
+                if (!r->moved) { /* the samples held take this grade */
+                    r->moved = 1;
+                    for (size_t i = 0; i < r->q_n; i++)
+                        r->q[r->q_head + i].g = r->g_prev;
+                }
+            }
+            held = !r->moved;
         }
+        r->z_prev = z;
+        sh.g = held ? 0.0 : r->g_prev;
     }
-    if (elevation &&
-        (rc = elevation_to_grade(d, file, grade_name, err))) {
-        csv_data_free(d);
-        return rc;
-    }
+    r->prev = s;
+    r->t_prev = sh.t;
+    r->n_read++;
+    return q_push(r, sh, err);
+}
 
-    double n_steps = floor(t_end / dt_s + 1e-9);
-    size_t n = (size_t)n_steps + 1;
-    rc = lev_cycle_alloc(out, n, dt_s, err);
-    if (rc) {
-        csv_data_free(d);
-        return rc;
+/* The next block of whole lines of a file into buf, NUL-terminated at
+ * r->cut; *more = 0 once the file is read. */
+static int next_block(lev_cycle_reader *r, int *more, lev_error *err)
+{
+    /* what the last block left unread moves to the front */
+    size_t keep = 0;
+    if (r->buf) {
+        r->buf[r->cut] = r->saved;
+        const char *p = r->rd.p;
+        keep = r->len - (size_t)(p - r->buf);
+        memmove(r->buf, p, keep);
     }
-    if (with_grade) {
-        out->grade_rad = calloc(n, sizeof *out->grade_rad);
-        if (!out->grade_rad) {
-            csv_data_free(d);
-            lev_cycle_free(out);
-            return lev_fail(err, LEV_E_NOMEM, file, 0, "",
-                            "out of memory for a cycle of %zu samples", n);
+    r->len = keep;
+    for (;;) {
+        if (r->len + CYCLE_BLOCK + 1 > r->cap) {
+            size_t cap = r->cap ? r->cap * 2 : 4 * CYCLE_BLOCK;
+            if (cap > CYCLE_LINE_MAX + CYCLE_BLOCK + 1)
+                return lev_fail(err, LEV_E_PARSE, r->file, r->rd.next_line, "",
+                                "line longer than %zu MiB: not a cycle",
+                                CYCLE_LINE_MAX >> 20);
+            char *nb = realloc(r->buf, cap);
+            if (!nb)
+                return lev_fail(err, LEV_E_NOMEM, r->file, 0, "", "out of memory");
+            r->buf = nb;
+            r->cap = cap;
+        }
+        size_t got = r->eof ? 0 : fread(r->buf + r->len, 1, CYCLE_BLOCK, r->f);
+        /* a text file holds no NUL byte (lev_read_file says the same) */
+        if (got && memchr(r->buf + r->len, '\0', got))
+            return lev_fail(err, LEV_E_PARSE, r->file, 0, "",
+                            "file contains a NUL byte: not a text file");
+        r->len += got;
+        if (got == 0 && !r->eof) {
+            int bad = ferror(r->f), why = errno;
+            if (bad)
+                return lev_fail(err, LEV_E_IO, r->file, 0, "", "cannot read: %s",
+                                strerror(why));
+            r->eof = 1;
+        }
+        /* cut after the last line break (a lone CR only when what follows
+         * it has been read: it may be the start of CR LF) */
+        size_t cut = 0;
+        if (r->eof) {
+            cut = r->len;
+        } else {
+            for (size_t i = r->len; i > 0; i--) {
+                char c = r->buf[i - 1];
+                if (c == '\n' || (c == '\r' && i < r->len)) {
+                    cut = i;
+                    break;
+                }
+            }
+        }
+        if (cut || r->eof) {
+            r->cut = cut;
+            r->saved = r->buf[cut];
+            r->buf[cut] = '\0';
+            *more = cut > 0;
+            if (!r->header_done && r->rd.next_line == 0) {
+                csv_start(&r->rd, r->buf, r->file);
+            } else {
+                r->rd.p = r->buf;
+            }
+            return LEV_OK;
         }
     }
-    resample(d, out, with_grade);
-    copy_span(out->name, sizeof out->name, name, name + strlen(name));
-    csv_data_free(d);
+}
+
+/* The next record of the text: *nf = 0 at its end. */
+static int next_record(lev_cycle_reader *r, csv_field *f, int *nf, lev_error *err)
+{
+    for (;;) {
+        int rc = csv_next(&r->rd, f, CYCLE_MAX_COLS + 1, nf, err);
+        if (rc || *nf || r->src != SRC_FILE || r->eof)
+            return rc;
+        int more = 0;
+        rc = next_block(r, &more, err);
+        if (rc)
+            return rc;
+        if (!more && r->eof && !*r->rd.p)
+            return LEV_OK;
+    }
+}
+
+/* A given sample's checks ("sample N: ..."). */
+static int array_sample(lev_cycle_reader *r, raw_sample *s, lev_error *err)
+{
+    size_t i = r->a_i;
+    int line = (int)i + 1; /* the sample's number, 1-based */
+    double t = r->a_t[i], v = r->a_v[i];
+    double g = r->a_g ? r->a_g[i] : 0.0;
+    const char *field = "";
+    char why[160] = "";
+    if (!isfinite(t)) {
+        field = "time_s";
+        snprintf(why, sizeof why, "time %g is not a finite number", t);
+    } else if (r->n_read > 0 && !(t > r->prev.t)) {
+        field = "time_s";
+        snprintf(why, sizeof why,
+                 "time %g s is not after %g s of sample %d: time must "
+                 "increase strictly",
+                 t, r->prev.t, r->prev.line);
+    } else if (!isfinite(v)) {
+        field = "speed_mps";
+        snprintf(why, sizeof why, "speed %g is not a finite number", v);
+    } else if (v < 0.0) {
+        field = "speed_mps";
+        snprintf(why, sizeof why, "negative speed %g", v);
+    } else if (v * 3.6 > CYCLE_SPEED_MAX_KMH) {
+        field = "speed_mps";
+        snprintf(why, sizeof why, "speed %g m/s is above the %g km/h limit",
+                 v, CYCLE_SPEED_MAX_KMH);
+    } else if (!(fabs(g) < CYCLE_GRADE_MAX_RAD)) {
+        field = "grade_rad";
+        snprintf(why, sizeof why,
+                 "grade %g rad is not finite or steeper than the model "
+                 "takes: at most %g rad (%.4g %%) either way",
+                 g, CYCLE_GRADE_MAX_RAD, 100.0 * tan(CYCLE_GRADE_MAX_RAD));
+    }
+    if (why[0])
+        return lev_fail(err, LEV_E_INVALID, r->file, line, field, "sample %d: %s",
+                        line, why);
+    s->t = t;
+    s->v = v;
+    s->g = g;
+    s->line = line;
+    r->a_i++;
     return LEV_OK;
 }
 
-/* The parser proper: `file` names the source in messages, `name` becomes
- * lev_cycle.name. */
+/* Reads on until a sample waits in the queue or the source ends. */
+static int fill(lev_cycle_reader *r, lev_error *err)
+{
+    while (!r->at_end && (r->q_n == 0 || (r->elevation && !r->moved))) {
+        raw_sample s = {0.0, 0.0, 0.0, 0};
+        int rc;
+        if (r->src == SRC_ARRAYS) {
+            if (r->a_i == r->a_n) {
+                r->at_end = 1;
+                break;
+            }
+            rc = array_sample(r, &s, err);
+        } else {
+            csv_field f[CYCLE_MAX_COLS + 1];
+            int nf = 0;
+            rc = next_record(r, f, &nf, err);
+            if (!rc && nf == 0) {
+                r->at_end = 1;
+                break;
+            }
+            if (!rc)
+                rc = parse_row(&r->rd, f, nf, &r->h, r->n_read ? &r->prev : NULL,
+                               &s, err);
+            if (!rc)
+                r->last_line = r->rd.line;
+        }
+        if (!rc)
+            rc = take_sample(r, s, err);
+        if (rc)
+            return rc;
+    }
+    if (r->at_end && r->elevation && !r->moved)
+        for (size_t i = 0; i < r->q_n; i++) /* never moved: grade 0 */
+            r->q[r->q_head + i].g = 0.0;
+    return LEV_OK;
+}
+
+int lev_cycle_reader_next(lev_cycle_reader *r, double *speed_mps,
+                          double *grade_rad, int *got, lev_error *err)
+{
+    *got = 0;
+    if (!r)
+        return lev_fail(err, LEV_E_INVALID, "", 0, "", "no cycle reader");
+    for (;;) {
+        if (r->have_b) {
+            double t = (double)r->k * r->dt;
+            int emit = r->n_out ? r->k < r->n_out : t < r->b.t;
+            if (emit) {
+                if (t > r->b.t)
+                    t = r->b.t;
+                const raw_sample *a = &r->a, *b = &r->b;
+                double w = (t - a->t) / (b->t - a->t);
+                if (w < CYCLE_NODE_EPS)
+                    w = 0.0;
+                else if (w > 1.0 - CYCLE_NODE_EPS)
+                    w = 1.0;
+                *speed_mps = w == 1.0 ? b->v : a->v + w * (b->v - a->v);
+                if (grade_rad)
+                    *grade_rad = !r->with_grade ? 0.0
+                                 : w == 1.0 ? b->g
+                                            : a->g + w * (b->g - a->g);
+                r->k++;
+                *got = 1;
+                return LEV_OK;
+            }
+            if (r->n_out)
+                return LEV_OK; /* the end */
+        }
+        int rc = (r->elevation && !r->moved) || r->q_n == 0 ? fill(r, err) : LEV_OK;
+        if (rc)
+            return rc;
+        if (r->q_n && (!r->elevation || r->moved || r->at_end)) {
+            raw_sample s = r->q[r->q_head++];
+            r->q_n--;
+            if (!r->have_a) {
+                r->a = s;
+                r->have_a = 1;
+            } else if (!r->have_b) {
+                r->b = s;
+                r->have_b = 1;
+            } else {
+                r->a = r->b;
+                r->b = s;
+            }
+            continue;
+        }
+        if (r->at_end && r->q_n == 0) {
+            if (!r->have_b)
+                return lev_fail(err, LEV_E_INVALID, r->file,
+                                r->n_read ? r->last_line : r->header_line, "",
+                                "a cycle needs at least 2 samples, found %zu",
+                                r->n_read);
+            double t_end = r->b.t;
+            r->n_out = (size_t)floor(t_end / r->dt + 1e-9) + 1;
+            if (r->k >= r->n_out)
+                return LEV_OK;
+        }
+    }
+}
+
+static lev_cycle_reader *reader_new(int src, const char *file, double dt_s,
+                                    lev_error *err, int *st)
+{
+    *st = check_dt(dt_s, file, err);
+    if (*st)
+        return NULL;
+    lev_cycle_reader *r = calloc(1, sizeof *r);
+    if (!r) {
+        *st = lev_fail(err, LEV_E_NOMEM, file, 0, "", "out of memory");
+        return NULL;
+    }
+    r->src = src;
+    r->dt = dt_s;
+    r->max_samples = CYCLE_SAMPLES_MAX;
+    snprintf(r->file, sizeof r->file, "%s", file);
+    snprintf(r->time_name, sizeof r->time_name, "time_s");
+    return r;
+}
+
+/* The header of a CSV text (the first record). */
+static int read_header(lev_cycle_reader *r, lev_error *err)
+{
+    csv_field f[CYCLE_MAX_COLS + 1];
+    int nf = 0;
+    int rc = next_record(r, f, &nf, err);
+    if (rc)
+        return rc;
+    if (nf == 0)
+        return lev_fail(err, LEV_E_PARSE, r->file, 0, "",
+                        "empty cycle: no header row (expected e.g. "
+                        "'time_s,speed_kmh')");
+    rc = parse_header(&r->rd, f, nf, &r->h, err);
+    if (rc)
+        return rc;
+    r->header_done = 1;
+    r->header_line = r->last_line = r->rd.line;
+    r->with_grade = r->h.grade_col >= 0;
+    r->elevation = r->h.grade_role == COL_ELEVATION_M;
+    copy_span(r->time_name, sizeof r->time_name, r->h.name[r->h.time_col],
+              r->h.name[r->h.time_col] + strlen(r->h.name[r->h.time_col]));
+    if (r->with_grade)
+        copy_span(r->grade_name, sizeof r->grade_name, r->h.name[r->h.grade_col],
+                  r->h.name[r->h.grade_col] + strlen(r->h.name[r->h.grade_col]));
+    return LEV_OK;
+}
+
+lev_cycle_reader *lev_cycle_reader_open(const char *path, FILE *f, double dt_s,
+                                        lev_error *err)
+{
+    const char *file = path && *path ? path : f ? "standard input" : "";
+    if (!f && !*file) {
+        lev_fail(err, LEV_E_INVALID, "", 0, "", "no cycle file given");
+        return NULL;
+    }
+    int st;
+    lev_cycle_reader *r = reader_new(SRC_FILE, file, dt_s, err, &st);
+    if (!r)
+        return NULL;
+    r->max_samples = CYCLE_STREAM_SAMPLES_MAX;
+    r->f = f;
+    if (!f) {
+        r->f = fopen(path, "rb");
+        if (!r->f) {
+            lev_fail(err, LEV_E_IO, path, 0, "", "cannot open: %s", strerror(errno));
+            free(r);
+            return NULL;
+        }
+        r->own_file = 1;
+    }
+    int more = 0;
+    if (next_block(r, &more, err) || read_header(r, err)) {
+        lev_cycle_reader_close(r);
+        return NULL;
+    }
+    stem_of(r->file, r->name, sizeof r->name);
+    return r;
+}
+
+const char *lev_cycle_reader_name(const lev_cycle_reader *r)
+{
+    return r ? r->name : "";
+}
+
+int lev_cycle_reader_has_grade(const lev_cycle_reader *r)
+{
+    return r ? r->with_grade : 0;
+}
+
+void lev_cycle_reader_close(lev_cycle_reader *r)
+{
+    if (!r)
+        return;
+    if (r->own_file && r->f)
+        fclose(r->f);
+    free(r->buf);
+    free(r->q);
+    free(r);
+}
+
+/* Every sample of a reader into a cycle named `name`; closes the reader. */
+static int collect(lev_cycle_reader *r, const char *name, lev_cycle *out,
+                   lev_error *err)
+{
+    size_t cap = 0, n = 0;
+    double *v = NULL, *g = NULL;
+    int rc = LEV_OK;
+    for (;;) {
+        double sv, sg;
+        int got = 0;
+        rc = lev_cycle_reader_next(r, &sv, &sg, &got, err);
+        if (rc || !got)
+            break;
+        if (n == cap) {
+            size_t nc = cap ? cap * 2 : 1024;
+            double *nv = realloc(v, nc * sizeof *nv);
+            if (nv)
+                v = nv;
+            double *ng = r->with_grade ? realloc(g, nc * sizeof *ng) : NULL;
+            if (ng)
+                g = ng;
+            if (!nv || (r->with_grade && !ng)) {
+                rc = lev_fail(err, LEV_E_NOMEM, r->file, 0, "",
+                              "out of memory for a cycle of %zu samples", nc);
+                break;
+            }
+            cap = nc;
+        }
+        v[n] = sv;
+        if (g)
+            g[n] = sg;
+        n++;
+    }
+    double dt = r->dt;
+    lev_cycle_reader_close(r);
+    if (rc) {
+        free(v);
+        free(g);
+        return rc;
+    }
+    memset(out, 0, sizeof *out);
+    out->speed_mps = v;
+    out->grade_rad = g;
+    out->n = n;
+    out->dt_s = dt;
+    copy_span(out->name, sizeof out->name, name, name + strlen(name));
+    return LEV_OK;
+}
+
+/* The parser of a text in memory: `file` names the source in messages,
+ * `name` becomes lev_cycle.name. */
 static int parse_cycle(const char *text, const char *file, const char *name,
                        double dt_s, lev_cycle *out, lev_error *err)
 {
@@ -609,45 +949,17 @@ static int parse_cycle(const char *text, const char *file, const char *name,
     memset(out, 0, sizeof *out);
     if (!text)
         return lev_fail(err, LEV_E_INVALID, file, 0, "", "no text given");
-    int rc = check_dt(dt_s, file, err);
-    if (rc)
+    int st;
+    lev_cycle_reader *r = reader_new(SRC_MEM, file, dt_s, err, &st);
+    if (!r)
+        return st;
+    csv_start(&r->rd, text, r->file);
+    int rc = read_header(r, err);
+    if (rc) {
+        lev_cycle_reader_close(r);
         return rc;
-
-    csv_reader rd;
-    csv_start(&rd, text, file);
-    csv_field f[CYCLE_MAX_COLS + 1];
-    int nf = 0;
-    rc = csv_next(&rd, f, CYCLE_MAX_COLS + 1, &nf, err);
-    if (rc)
-        return rc;
-    if (nf == 0)
-        return lev_fail(err, LEV_E_PARSE, file, 0, "",
-                        "empty cycle: no header row (expected e.g. "
-                        "'time_s,speed_kmh')");
-    csv_header h;
-    rc = parse_header(&rd, f, nf, &h, err);
-    if (rc)
-        return rc;
-    int header_line = rd.line, last_line = rd.line;
-
-    csv_data d = {0};
-    for (;;) {
-        rc = csv_next(&rd, f, CYCLE_MAX_COLS + 1, &nf, err);
-        if (!rc && nf == 0)
-            break;
-        if (!rc)
-            rc = parse_row(&rd, f, nf, &h, &d, err);
-        if (rc) {
-            csv_data_free(&d);
-            return rc;
-        }
-        last_line = rd.line;
     }
-    return finish_cycle(&d, file, name, dt_s, h.grade_col >= 0,
-                        h.grade_role == COL_ELEVATION_M,
-                        h.grade_col >= 0 ? h.name[h.grade_col] : "",
-                        h.name[h.time_col], d.n ? last_line : header_line, out,
-                        err);
+    return collect(r, name, out, err);
 }
 
 int lev_cycle_parse_csv(const char *text, const char *file, double dt_s,
@@ -725,58 +1037,17 @@ int lev_cycle_from_samples(const char *name, size_t n, const double *time_s,
     if (n > (size_t)CYCLE_SAMPLES_MAX)
         return lev_fail(err, LEV_E_INVALID, file, 0, "",
                         "%zu samples: at most %.0f", n, CYCLE_SAMPLES_MAX);
-    csv_data d = {0};
-    for (size_t i = 0; i < n; i++) {
-        int line = (int)i + 1; /* the sample's number, 1-based */
-        double t = time_s[i], v = speed_mps[i];
-        double g = grade_rad ? grade_rad[i] : 0.0;
-        const char *bad = NULL, *field = "";
-        char why[160] = "";
-        if (!isfinite(t)) {
-            field = "time_s";
-            snprintf(why, sizeof why, "time %g is not a finite number", t);
-        } else if (d.n > 0 && !(t > d.t_s[d.n - 1])) {
-            field = "time_s";
-            snprintf(why, sizeof why,
-                     "time %g s is not after %g s of sample %d: time must "
-                     "increase strictly",
-                     t, d.t_s[d.n - 1], d.line[d.n - 1]);
-        } else if (!isfinite(v)) {
-            field = "speed_mps";
-            snprintf(why, sizeof why, "speed %g is not a finite number", v);
-        } else if (v < 0.0) {
-            field = "speed_mps";
-            snprintf(why, sizeof why, "negative speed %g", v);
-        } else if (v * 3.6 > CYCLE_SPEED_MAX_KMH) {
-            field = "speed_mps";
-            snprintf(why, sizeof why, "speed %g m/s is above the %g km/h limit",
-                     v, CYCLE_SPEED_MAX_KMH);
-        } else if (!(fabs(g) < CYCLE_GRADE_MAX_RAD)) {
-            field = "grade_rad";
-            snprintf(why, sizeof why,
-                     "grade %g rad is not finite or steeper than the model "
-                     "takes: at most %g rad (%.4g %%) either way",
-                     g, CYCLE_GRADE_MAX_RAD, 100.0 * tan(CYCLE_GRADE_MAX_RAD));
-        }
-        bad = why[0] ? why : NULL;
-        if (bad) {
-            csv_data_free(&d);
-            return lev_fail(err, LEV_E_INVALID, file, line, field, "sample %d: %s",
-                            line, bad);
-        }
-        if (d.n == d.cap && grow(&d)) {
-            csv_data_free(&d);
-            return lev_fail(err, LEV_E_NOMEM, file, line, "", "out of memory");
-        }
-        d.t_s[d.n] = t;
-        d.v_mps[d.n] = v;
-        d.g[d.n] = g;
-        d.line[d.n] = line;
-        d.n++;
-    }
-    return finish_cycle(&d, file, name ? name : "samples", dt_s,
-                        grade_rad != NULL, 0, "grade_rad", "time_s",
-                        (int)(n ? n : 1), out, err);
+    lev_cycle_reader *r = reader_new(SRC_ARRAYS, file, dt_s, err, &rc);
+    if (!r)
+        return rc;
+    r->a_n = n;
+    r->a_t = time_s;
+    r->a_v = speed_mps;
+    r->a_g = grade_rad;
+    r->with_grade = grade_rad != NULL;
+    snprintf(r->grade_name, sizeof r->grade_name, "grade_rad");
+    r->header_line = r->last_line = (int)(n ? n : 1);
+    return collect(r, name ? name : "samples", out, err);
 }
 
 int lev_cycle_builtin(const char *name, double dt_s, lev_cycle *out,

@@ -39,6 +39,9 @@ int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
  * the logged aux, the ambient, else the speed or grade. */
 int lev_fail_sample(lev_error *err, const lev_cycle *c, size_t i, double grade,
                     double ambient_C);
+/* The same from the sample's values (aux_W NAN: none logged). */
+int lev_fail_values(lev_error *err, const char *name, size_t i, double speed_mps,
+                    double grade, double ambient_C, double aux_W);
 
 /* 1 when speed v at sample i lies outside the band [min - dv, max + dv]
  * of the cycle over [t_i - dt_tol, t_i + dt_tol]. */

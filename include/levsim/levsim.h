@@ -19,6 +19,7 @@
 #define LEVSIM_LEVSIM_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "levsim/version.h"
 
@@ -479,6 +480,25 @@ typedef struct lev_cycle {
 const char *const *lev_cycle_builtin_names(void);
 const char *lev_cycle_builtin_describe(const char *name);
 
+/* A CSV cycle read as it is run: the file (path, or an open stream f,
+ * then path names it in messages; NULL: "standard input") is read in
+ * blocks, and each call of lev_cycle_reader_next gives the next sample at
+ * t = k * dt_s (speed, and grade when the file has a grade or elevation
+ * column, else 0) with *got = 1, or *got = 0 at the end; memory does not
+ * grow with the cycle's length.  The samples are those lev_cycle_load
+ * gives, bit for bit, and so are the checks, each at the row where it
+ * fails (a bad row half-way is reported when the reader reaches it); the
+ * name is the file's stem.  lev_cycle_reader_open returns NULL with the
+ * message on error. */
+typedef struct lev_cycle_reader lev_cycle_reader;
+lev_cycle_reader *lev_cycle_reader_open(const char *path, FILE *f, double dt_s,
+                                        lev_error *err);
+int lev_cycle_reader_next(lev_cycle_reader *r, double *speed_mps,
+                          double *grade_rad, int *got, lev_error *err);
+const char *lev_cycle_reader_name(const lev_cycle_reader *r);
+int lev_cycle_reader_has_grade(const lev_cycle_reader *r);
+void lev_cycle_reader_close(lev_cycle_reader *r);
+
 /* Loads a built-in cycle (name as listed, case-insensitive), resampled to
  * dt_s. The caller frees with lev_cycle_free. */
 int lev_cycle_builtin(const char *name, double dt_s, lev_cycle *out,
@@ -832,6 +852,32 @@ typedef void (*lev_run_step_fn)(void *user, size_t index, const lev_step *step);
 int lev_run_stream(const lev_model *m, const lev_cycle *c,
                    const lev_run_options *o, lev_run_step_fn fn, void *user,
                    lev_summary *sum, lev_error *err);
+
+/* A run fed one sample at a time, for a cycle that is read (or made) as it
+ * is run: memory does not grow with its length (the runner holds the
+ * samples of one trace band, band_time_s either side).  lev_run is this
+ * over a whole cycle, and the two give the same steps and summary, bit for
+ * bit.  lev_runner_new checks the options as lev_run does (NULL and a
+ * message on error); each push runs the next sample (at t = index *
+ * dt_s): grade_rad and ambient_C as the cycle gives them (the vehicle's
+ * grade_rad and ambient_C when it has none), aux_W a logged auxiliary
+ * power or NAN; the step goes to `out` when not NULL and to fn.  A push
+ * returns LEV_OK, an error status with the sample in the message, or
+ * LEV_E_DEPLETED when the run stopped at the SOC floor (with
+ * stop_on_depletion); after an error or a stop the runner takes no more
+ * steps, but lev_runner_after takes the cycle's next target speeds for the
+ * trace band of the last steps while it returns 1.  lev_runner_finish
+ * fills the summary and returns the run's status. */
+typedef struct lev_runner lev_runner;
+lev_runner *lev_runner_new(const lev_model *m, const lev_run_options *o,
+                           double dt_s, const char *name, lev_run_step_fn fn,
+                           void *user, lev_error *err);
+int lev_runner_push(lev_runner *r, double speed_mps, double grade_rad,
+                    double ambient_C, double aux_W, lev_step *out,
+                    lev_error *err);
+int lev_runner_after(lev_runner *r, double speed_mps);
+int lev_runner_finish(lev_runner *r, lev_summary *sum, lev_error *err);
+void lev_runner_free(lev_runner *r);
 
 /* Trace-band check on finished steps: for each step, is the achieved speed
  * inside [min - dv, max + dv] of the cycle over [t - dt_tol, t + dt_tol]?
