@@ -18,6 +18,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/resource.h>
 #include <time.h>
 
 static double now_s(void)
@@ -85,6 +86,30 @@ int main(int argc, char **argv)
         free(buf);
         lev_cycle_free(&c);
     }
+    /* the same with the temperature model on (the pack's temperature, the
+     * tables against it, Peukert, the climate load), at 0 degC */
+    {
+        static lev_vehicle vt;
+        vt = v;
+        vt.thermal = 1;
+        vt.ambient_C = 0.0;
+        lev_model *mt = malloc(sizeof *mt);
+        if (!mt || lev_model_init(mt, &vt, &err)) {
+            fprintf(stderr, "levsim-bench: cannot set up the thermal model: %s\n",
+                    err.message);
+            return 1;
+        }
+        for (int k = 0; k < 2; k++) {
+            lev_cycle c = {0};
+            if (lev_cycle_builtin(names[k], 1.0, &c, &err))
+                return 1;
+            double t_nobuf = time_cycle(mt, &c, NULL, min_s, 5, &sink);
+            printf("%-20s %7zu %14.1f %14s %14.0f   (temperature model, 0 degC)\n",
+                   names[k], c.n, 1e9 * t_nobuf / (double)c.n, "", 1.0 / t_nobuf);
+            lev_cycle_free(&c);
+        }
+        free(mt);
+    }
     /* the real-time call alone: one step at a time on a constant target */
     lev_state st;
     lev_state_init(m, &st, 1.0);
@@ -118,6 +143,31 @@ int main(int argc, char **argv)
         printf("range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
                name, r.cycles, r.steps, 1e3 * best, 1e9 * best / (double)r.steps);
         lev_cycle_free(&c);
+    }
+    /* a range test of about 1000 repetitions: ECE-15 on a pack ten times
+     * the default's */
+    {
+        static lev_vehicle vb;
+        vb = v;
+        vb.capacity_Ah *= 10.0;
+        lev_model *mb = malloc(sizeof *mb);
+        lev_cycle c = {0};
+        if (!mb || lev_model_init(mb, &vb, &err) ||
+            lev_cycle_builtin("ECE15", 1.0, &c, &err))
+            return 1;
+        lev_range_result r;
+        double best = 1e30;
+        for (int rep = 0; rep < 5; rep++) {
+            double a = now_s();
+            lev_range_test(mb, &c, NULL, NULL, 0, NULL, NULL, &r, NULL);
+            double b = now_s() - a;
+            best = b < best ? b : best;
+        }
+        printf("range test ECE15, pack x10  %.1f repetitions, %zu steps, %.2f ms, "
+               "%.0f ns/step\n", r.cycles, r.steps, 1e3 * best,
+               1e9 * best / (double)r.steps);
+        lev_cycle_free(&c);
+        free(mb);
     }
     /* the on-board estimator: one update per sample (a model step, the SOC
      * filter, the window), on a steady 50 km/h with a measured V*I */
@@ -205,6 +255,34 @@ int main(int argc, char **argv)
                1e9 * best_c / (double)rows, 1e9 * best_l / (double)rows);
         free(text);
     }
+    /* the number writer of every CSV and JSON file: %.10g of values of the
+     * size a model writes (1e-6 .. 1e7, both signs) */
+    {
+        enum { NV = 1 << 16 };
+        double *xs = malloc(NV * sizeof *xs);
+        if (!xs)
+            return 1;
+        for (int i = 0; i < NV; i++)
+            xs[i] = pow(10.0, -6.0 + 13.0 * (double)((i * 7919) % NV) / NV) *
+                    (i & 1 ? -1.0 : 1.0);
+        double best = 1e30;
+        for (int rep = 0; rep < 5; rep++) {
+            char buf[32];
+            size_t total = 0;
+            double a = now_s();
+            for (int i = 0; i < 8 * NV; i++)
+                total += lev_format_double(xs[i & (NV - 1)], 10, buf);
+            double b = now_s() - a;
+            best = b < best ? b : best;
+            sink += (double)total;
+        }
+        printf("lev_format_double    %7s %14.1f   ns per number (%%.10g)\n", "-",
+               1e9 * best / (8.0 * NV));
+        free(xs);
+    }
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru) == 0)
+        printf("peak RSS of this benchmark: %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
     if (sink == 12345.678)
         puts("");
     free(m);

@@ -330,6 +330,30 @@ typedef struct step_ctx {
 #define LEV_ALWAYS_INLINE inline
 #endif
 
+/* The road load at speed vr and acceleration a: rolling, aero, grade and
+ * the apparent mass (with component inertias, the wheels' share only). */
+static LEV_ALWAYS_INLINE double road_load(const lev_model *m, double vr, double a,
+                                          const step_ctx *cx, double *f_roll,
+                                          double *f_aero, double *f_grade,
+                                          double *mass_at)
+{
+    const lev_vehicle *p = &m->veh;
+    if (p->road_load_abc) { /* coast-down: A + B v as rolling, C v^2 as aero */
+        *f_roll = vr > 0.0 ? p->road_A_N + p->road_B_Nspm * vr : 0.0;
+        *f_aero = p->road_C_Ns2pm2 * vr * vr;
+    } else {
+        *f_roll = vr > 0.0 ? cx->f_roll_N : 0.0;
+        *f_aero = m->aero_coef * vr * vr;
+    }
+    if (p->air_density_from_ambient)
+        *f_aero *= cx->aero_scale;
+    *f_grade = cx->f_grade_N;
+    *mass_at = m->mass_at_kg;
+    if (m->has_inertia) /* wheels now; the motor's share once tau_g is known */
+        *mass_at = p->mass_kg + p->wheel_inertia_kgm2 * m->inv_r_d * m->inv_r_d;
+    return *f_roll + *f_grade + *f_aero + *mass_at * a;
+}
+
 static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
                                         double v, const step_ctx *cx,
                                         lev_step *o, double *excess,
@@ -347,21 +371,8 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
     double r_d = p->rolling_radius_m;
 
     /* 1. road load */
-    double f_roll, f_aero;
-    if (p->road_load_abc) { /* coast-down: A + B v as rolling, C v^2 as aero */
-        f_roll = vr > 0.0 ? p->road_A_N + p->road_B_Nspm * vr : 0.0;
-        f_aero = p->road_C_Ns2pm2 * vr * vr;
-    } else {
-        f_roll = vr > 0.0 ? cx->f_roll_N : 0.0;
-        f_aero = m->aero_coef * vr * vr;
-    }
-    if (p->air_density_from_ambient)
-        f_aero *= cx->aero_scale;
-    double f_grade = cx->f_grade_N;
-    double mass_at = m->mass_at_kg;
-    if (m->has_inertia) /* wheels now; the motor's share once tau_g is known */
-        mass_at = p->mass_kg + p->wheel_inertia_kgm2 * m->inv_r_d * m->inv_r_d;
-    double f_total = f_roll + f_grade + f_aero + mass_at * a;
+    double f_roll, f_aero, f_grade, mass_at;
+    double f_total = road_load(m, vr, a, cx, &f_roll, &f_aero, &f_grade, &mass_at);
     double p_r = f_total * vr;
 
     /* 2. driveline speeds and the gearbox ratio */
@@ -633,6 +644,23 @@ static double solve_speed(const lev_model *m, const lev_state *s,
     return lo;
 }
 
+/* 1 when the chain at v would report the governor (LIM_SPEED): a top
+ * speed, v above it, and a traction force there.  Without component
+ * inertias the force needs no gear; with them the general path decides. */
+static int governed_at(const lev_model *m, const lev_state *s, double v,
+                       const step_ctx *cx)
+{
+    const lev_vehicle *p = &m->veh;
+    if (!(m->inv_v_max > 0.0 && v > p->max_speed_mps * (1.0 + 1e-12)) ||
+        m->has_inertia)
+        return 0;
+    double a = s->started ? (v - s->speed_mps) * cx->inv_dt : 0.0;
+    double vr = s->started && p->speed_point == LEV_SPEED_MID
+                    ? 0.5 * (v + s->speed_mps) : v;
+    double f_roll, f_aero, f_grade, mass_at;
+    return road_load(m, vr, a, cx, &f_roll, &f_aero, &f_grade, &mass_at) > 0.0;
+}
+
 int lev_step_advance(const lev_model *m, lev_state *s, double v_target_mps,
                      double grade_rad, double dt_s, lev_step *out)
 {
@@ -734,8 +762,19 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
     }
 
     double ex_t;
-    int lim = chain(m, s, v_target_mps, &cx, out, &ex_t);
-    int first_lim = lim;
+    int lim, first_lim;
+    if (governed_at(m, s, v_target_mps, &cx) &&
+        !chain(m, s, p->max_speed_mps, &cx, out, &ex_t)) {
+        /* A target above the top speed with a traction demand: the step
+         * at the top speed, when feasible, is the answer, and the demand at
+         * the target (which the general path computes and then drops) is
+         * not needed: only that it exceeded the governor. */
+        lim = 0;
+        first_lim = LIM_SPEED;
+    } else {
+        lim = chain(m, s, v_target_mps, &cx, out, &ex_t);
+        first_lim = lim;
+    }
     if (lim && v_target_mps > 0.0) {
         /* The demand cannot be met: find the highest speed whose demand the
          * motor, battery and governor can meet over this step (the force
