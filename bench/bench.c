@@ -50,6 +50,19 @@ static double time_cycle(const lev_model *m, const lev_cycle *c,
     return best;
 }
 
+/* Best time of five whole range tests (section 5.2). */
+static double time_range(const lev_model *m, const lev_cycle *c, lev_range_result *r)
+{
+    double best = 1e30;
+    for (int rep = 0; rep < 5; rep++) {
+        double a = now_s();
+        lev_range_test(m, c, NULL, NULL, 0, NULL, NULL, r, NULL);
+        double b = now_s() - a;
+        best = b < best ? b : best;
+    }
+    return best;
+}
+
 int main(int argc, char **argv)
 {
     double min_s = argc > 1 ? atof(argv[1]) : 0.2;
@@ -133,13 +146,7 @@ int main(int argc, char **argv)
         if (lev_cycle_builtin(name, 1.0, &c, &err))
             return 1;
         lev_range_result r;
-        double best = 1e30;
-        for (int rep = 0; rep < 5; rep++) {
-            double a = now_s();
-            lev_range_test(m, &c, NULL, NULL, 0, NULL, NULL, &r, NULL);
-            double b = now_s() - a;
-            best = b < best ? b : best;
-        }
+        double best = time_range(m, &c, &r);
         printf("range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
                name, r.cycles, r.steps, 1e3 * best, 1e9 * best / (double)r.steps);
         lev_cycle_free(&c);
@@ -156,13 +163,7 @@ int main(int argc, char **argv)
             lev_cycle_builtin("ECE15", 1.0, &c, &err))
             return 1;
         lev_range_result r;
-        double best = 1e30;
-        for (int rep = 0; rep < 5; rep++) {
-            double a = now_s();
-            lev_range_test(mb, &c, NULL, NULL, 0, NULL, NULL, &r, NULL);
-            double b = now_s() - a;
-            best = b < best ? b : best;
-        }
+        double best = time_range(mb, &c, &r);
         printf("range test ECE15, pack x10  %.1f repetitions, %zu steps, %.2f ms, "
                "%.0f ns/step\n", r.cycles, r.steps, 1e3 * best,
                1e9 * best / (double)r.steps);

@@ -99,6 +99,22 @@ int lev_model_init_abi(lev_model *m, const lev_vehicle *v, lev_error *err,
     axis_prepare(&m->ax_r, w->battery_r.x, w->battery_r.n);
     if (w->charge_power_W.n > 0)
         axis_prepare(&m->ax_chg, w->charge_power_W.x, w->charge_power_W.n);
+    if (w->ocv_shift_T.n > 0)
+        axis_prepare(&m->ax_ocv_shift_T, w->ocv_shift_T.x, w->ocv_shift_T.n);
+    if (w->r_factor_T.n > 0)
+        axis_prepare(&m->ax_r_factor_T, w->r_factor_T.x, w->r_factor_T.n);
+    if (w->capacity_factor_T.n > 0)
+        axis_prepare(&m->ax_cap_T, w->capacity_factor_T.x, w->capacity_factor_T.n);
+    if (w->charge_factor_T.n > 0)
+        axis_prepare(&m->ax_chg_T, w->charge_factor_T.x, w->charge_factor_T.n);
+    if (w->battery_ocv_T.nx > 0 && w->battery_ocv_T.ny > 0) {
+        axis_prepare(&m->ax_ocvT_s, w->battery_ocv_T.x, w->battery_ocv_T.nx);
+        axis_prepare(&m->ax_ocvT_t, w->battery_ocv_T.y, w->battery_ocv_T.ny);
+    }
+    if (w->battery_r_T.nx > 0 && w->battery_r_T.ny > 0) {
+        axis_prepare(&m->ax_rT_s, w->battery_r_T.x, w->battery_r_T.nx);
+        axis_prepare(&m->ax_rT_t, w->battery_r_T.y, w->battery_r_T.ny);
+    }
     m->ngears = w->gearbox == LEV_GEARBOX_CVT ? w->ratio_count : 1;
     for (int k = 0; k < m->ngears; k++) {
         lev_gear *g = &m->gear[k];
@@ -169,6 +185,104 @@ static inline double eval2(const lev_axis *ax, const lev_axis *ay,
     double a = r0[j] + fy * (r0[j + 1] - r0[j]);
     double b = r1[j] + fy * (r1[j + 1] - r1[j]);
     return a + fx * (b - a);
+}
+
+/* The interval of a prepared axis that holds x, strictly inside the
+ * axis: the one lev_axis_index finds, without its search. */
+static inline int axis_interval(const lev_axis *a, const double *x, double v)
+{
+    int n = a->n, i;
+    if (a->uniform) {
+        i = (int)((v - a->x0) * a->inv_dx);
+        if (i > n - 2)
+            i = n - 2;
+        /* the product can land one interval off near a node */
+        while (i > 0 && x[i] > v)
+            i--;
+        while (i < n - 2 && x[i + 1] <= v)
+            i++;
+        return i;
+    }
+    int b = (int)((v - a->x0) * a->inv_bucket);
+    if (b > LEV_AXIS_BUCKETS - 1)
+        b = LEV_AXIS_BUCKETS - 1;
+    i = a->bucket[b];
+    while (i < n - 2 && x[i + 1] <= v)
+        i++;
+    return i;
+}
+
+/* lev_table1_eval, bit for bit, on a prepared axis (n >= 1). */
+static inline double eval1_exact(const lev_axis *a, const lev_table1 *t, double x)
+{
+    if (x <= t->x[0])
+        return t->y[0];
+    if (x >= t->x[t->n - 1])
+        return t->y[t->n - 1];
+    int i = axis_interval(a, t->x, x);
+    double f = (x - t->x[i]) / (t->x[i + 1] - t->x[i]);
+    return t->y[i] + f * (t->y[i + 1] - t->y[i]);
+}
+
+/* lev_table2_eval, bit for bit, on prepared axes (nx, ny >= 1). */
+static inline double eval2_exact(const lev_axis *ax, const lev_axis *ay,
+                                 const lev_table2 *t, double x, double y)
+{
+    double xc = fmin(fmax(x, t->x[0]), t->x[t->nx - 1]);
+    double yc = fmin(fmax(y, t->y[0]), t->y[t->ny - 1]);
+    int i = t->nx > 1 ? (xc <= t->x[0] ? 0 : xc >= t->x[t->nx - 1] ? t->nx - 2
+                                                 : axis_interval(ax, t->x, xc))
+                      : 0;
+    int j = t->ny > 1 ? (yc <= t->y[0] ? 0 : yc >= t->y[t->ny - 1] ? t->ny - 2
+                                                 : axis_interval(ay, t->y, yc))
+                      : 0;
+    double fx = t->nx > 1 ? (xc - t->x[i]) / (t->x[i + 1] - t->x[i]) : 0.0;
+    double fy = t->ny > 1 ? (yc - t->y[j]) / (t->y[j + 1] - t->y[j]) : 0.0;
+    const double *r0 = t->z + i * t->ny;
+    const double *r1 = t->nx > 1 ? r0 + t->ny : r0;
+    int j1 = t->ny > 1 ? j + 1 : j;
+    double a = r0[j] + fy * (r0[j1] - r0[j]);
+    double b = r1[j] + fy * (r1[j1] - r1[j]);
+    return a + fx * (b - a);
+}
+
+static int temp_beyond1(const lev_table1 *tab, double t);
+static int temp_beyond2(const lev_table2 *tab, double t);
+
+/* lev_battery_at on the model's prepared axes: the same numbers. */
+static void battery_at(const lev_model *m, double soc, double temp_C,
+                       double *ocv_V, double *r_ohm, double *capacity_factor,
+                       int *outside)
+{
+    const lev_vehicle *v = &m->veh;
+    int o = 0;
+    double ocv, r;
+    if (v->battery_ocv_T.nx > 0) {
+        ocv = eval2_exact(&m->ax_ocvT_s, &m->ax_ocvT_t, &v->battery_ocv_T, soc, temp_C);
+        o |= temp_beyond2(&v->battery_ocv_T, temp_C);
+    } else {
+        ocv = eval1_exact(&m->ax_ocv, &v->battery_ocv, soc) +
+              (v->ocv_shift_T.n == 0 ? 0.0
+                                     : eval1_exact(&m->ax_ocv_shift_T, &v->ocv_shift_T,
+                                                   temp_C));
+        o |= temp_beyond1(&v->ocv_shift_T, temp_C);
+    }
+    if (v->battery_r_T.nx > 0) {
+        r = eval2_exact(&m->ax_rT_s, &m->ax_rT_t, &v->battery_r_T, soc, temp_C);
+        o |= temp_beyond2(&v->battery_r_T, temp_C);
+    } else {
+        r = eval1_exact(&m->ax_r, &v->battery_r, soc) *
+            (v->r_factor_T.n == 0 ? 1.0
+                                  : eval1_exact(&m->ax_r_factor_T, &v->r_factor_T, temp_C));
+        o |= temp_beyond1(&v->r_factor_T, temp_C);
+    }
+    *capacity_factor = v->capacity_factor_T.n == 0
+                           ? 1.0
+                           : eval1_exact(&m->ax_cap_T, &v->capacity_factor_T, temp_C);
+    o |= temp_beyond1(&v->capacity_factor_T, temp_C);
+    *ocv_V = ocv;
+    *r_ohm = r;
+    *outside = o;
 }
 
 int lev_state_init_abi(const lev_model *m, lev_state *s, double soc0,
@@ -716,7 +830,7 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
         /* the battery at its temperature at the step's start, the climate
          * load at the ambient */
         double cf;
-        lev_battery_at(p, s->soc, s->battery_temp_C, &cx.ocv, &cx.res, &cf, &t_out);
+        battery_at(m, s->soc, s->battery_temp_C, &cx.ocv, &cx.res, &cf, &t_out);
         climate = lev_climate_power_W(p, ambient_C);
         cx.p_aux_W += climate;
         cx.p_aux_dc_W = cx.p_aux_W * m->aux_dc_per_W;
@@ -742,8 +856,8 @@ int lev_step_advance_env(const lev_model *m, lev_state *s, double v_target_mps,
                           every SOC table, not worth a flag */
         cx.p_charge_max_W = eval1(&m->ax_chg, &p->charge_power_W, s->soc, &o_chg);
         if (p->thermal && p->charge_factor_T.n > 0)
-            cx.p_charge_max_W *= temp_table(&p->charge_factor_T, s->battery_temp_C,
-                                            1.0, NULL);
+            cx.p_charge_max_W *= eval1_exact(&m->ax_chg_T, &p->charge_factor_T,
+                                             s->battery_temp_C);
     }
     cx.aero_scale = 1.0;
     if (p->air_density_from_ambient)

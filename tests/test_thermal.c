@@ -419,8 +419,63 @@ static void test_logged_aux(void)
     lev_cycle_free(&c);
 }
 
+/* The step reads the pack's tables through the model's prepared axes:
+ * the OCV and R it uses must be lev_battery_at's, bit for bit, with the
+ * 1-D temperature tables of the default and with 2-D OCV(SOC, T) and
+ * R(SOC, T) on uneven axes, at SOCs and temperatures on and between the
+ * nodes and beyond the axes. */
+static void test_prepared_tables(void)
+{
+    static lev_vehicle v;
+    lev_vehicle_default(&v);
+    v.thermal = 1;
+    for (int two_d = 0; two_d < 2; two_d++) {
+        if (two_d) {
+            const double soc[] = {0.0, 0.1, 0.35, 0.8, 1.0};
+            const double t[] = {-20.0, -3.5, 10.0, 45.0};
+            v.battery_ocv_T.nx = v.battery_r_T.nx = 5;
+            v.battery_ocv_T.ny = v.battery_r_T.ny = 4;
+            for (int i = 0; i < 5; i++)
+                for (int j = 0; j < 4; j++) {
+                    v.battery_ocv_T.x[i] = v.battery_r_T.x[i] = soc[i];
+                    v.battery_ocv_T.y[j] = v.battery_r_T.y[j] = t[j];
+                    v.battery_ocv_T.z[i * 4 + j] = 66.0 + 10.0 * soc[i] + 0.03 * t[j];
+                    v.battery_r_T.z[i * 4 + j] = 0.03 + 0.02 * (1.0 - soc[i]) +
+                                                 0.0004 * (45.0 - t[j]);
+                }
+        }
+        lev_model *m = malloc(sizeof *m);
+        lev_error err;
+        CHECK(m && lev_model_init(m, &v, &err) == LEV_OK);
+        long same = 0, tried = 0;
+        for (int a = 0; a <= 40; a++) {
+            for (int b = 0; b <= 50; b++) {
+                double soc = a == 40 ? 1.0 : 0.025 * a + (a % 3 ? 0.0031 : 0.0);
+                double temp = -35.0 + 1.7 * b + (b % 4 == 0 ? 0.0 : 0.013);
+                if (soc <= v.soc_min)
+                    continue;
+                lev_state st;
+                lev_state_init(m, &st, soc);
+                st.battery_temp_C = temp;
+                lev_step out;
+                lev_step_advance_env(m, &st, 0.0, 0.0, 20.0, NAN, 1.0, &out);
+                double ocv, r, cf;
+                int o;
+                lev_battery_at(&v, soc, temp, &ocv, &r, &cf, &o);
+                tried++;
+                same += out.ocv_V == ocv && out.r_ohm == r &&
+                        ((out.flags & LEV_F_TEMP_OUTSIDE) != 0) >= (o != 0);
+            }
+        }
+        CHECK_(same == tried && tried > 1500, "%s tables: %ld of %ld the same",
+               two_d ? "2-D" : "1-D", same, tried);
+        free(m);
+    }
+}
+
 int main(void)
 {
+    test_prepared_tables();
     test_logged_aux();
     test_off_is_core();
     test_flat_is_core();

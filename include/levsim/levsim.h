@@ -591,6 +591,10 @@ typedef struct lev_model {
      * peak torque, gearbox efficiency, battery OCV and R */
     lev_axis ax_cvt_w, ax_cvt_p, ax_eff_t, ax_eff_w, ax_peak, ax_geff,
         ax_ocv, ax_r, ax_chg;
+    /* the temperature model's tables: OCV shift, R factor, capacity and
+     * charge factors vs T, and the 2-D OCV and R (SOC, T) */
+    lev_axis ax_ocv_shift_T, ax_r_factor_T, ax_cap_T, ax_chg_T, ax_ocvT_s,
+        ax_ocvT_t, ax_rT_s, ax_rT_t;
 } lev_model;
 
 /* Prepares m from v (checked with lev_vehicle_check).  lev_model_init is
