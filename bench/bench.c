@@ -7,7 +7,10 @@
  * several repetitions of at least 0.2 s, so a busy machine inflates it
  * less.  Last, the whole range test (section 5.2) on ECE-15 (about 100
  * repetitions) and on WMTC part 1 reduced.
- * Usage: levsim-bench [seconds-per-figure] */
+ * Usage: levsim-bench [seconds-per-figure] [--json]: with --json the table
+ * goes to standard error and every figure, named with its unit, to standard
+ * output as one JSON object (for machines: CI, plots of the figures over
+ * commits). */
 #define _POSIX_C_SOURCE 199309L
 #include "levsim/levsim.h"
 #include "levsim/eco.h"
@@ -18,6 +21,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/resource.h>
 #include <time.h>
 
@@ -26,6 +30,22 @@ static double now_s(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The figures, for --json. */
+static FILE *human;
+static struct {
+    char key[64];
+    double value;
+} figures[64];
+static int nfig;
+
+static void figure(const char *key, double value)
+{
+    if (nfig < 64) {
+        snprintf(figures[nfig].key, sizeof figures[nfig].key, "%s", key);
+        figures[nfig++].value = value;
+    }
 }
 
 /* Best time per cycle run over `reps` batches of at least `min_s`. */
@@ -65,9 +85,17 @@ static double time_range(const lev_model *m, const lev_cycle *c, lev_range_resul
 
 int main(int argc, char **argv)
 {
-    double min_s = argc > 1 ? atof(argv[1]) : 0.2;
-    if (!(min_s > 0.0))
-        min_s = 0.2;
+    double min_s = 0.2;
+    int json = 0;
+    human = stdout;
+    for (int a = 1; a < argc; a++) {
+        if (strcmp(argv[a], "--json") == 0) {
+            json = 1;
+            human = stderr;
+        } else if (atof(argv[a]) > 0.0) {
+            min_s = atof(argv[a]);
+        }
+    }
     const char *names[] = {"WMTC_PART1_REDUCED", "NEDC"};
     static lev_vehicle v; /* 150 KB: not on the stack */
     lev_vehicle_default(&v);
@@ -78,9 +106,9 @@ int main(int argc, char **argv)
         return 1;
     }
     double sink = 0.0;
-    printf("levsim %s benchmark, default vehicle '%s', single thread\n",
+    fprintf(human, "levsim %s benchmark, default vehicle '%s', single thread\n",
            LEVSIM_VERSION, v.name);
-    printf("%-20s %7s %14s %14s %14s\n", "cycle", "steps", "ns/step",
+    fprintf(human, "%-20s %7s %14s %14s %14s\n", "cycle", "steps", "ns/step",
            "ns/step (buf)", "cycles/s");
     for (int k = 0; k < 2; k++) {
         lev_cycle c = {0};
@@ -93,9 +121,14 @@ int main(int argc, char **argv)
             return 1;
         double t_nobuf = time_cycle(m, &c, NULL, min_s, 5, &sink);
         double t_buf = time_cycle(m, &c, buf, min_s, 5, &sink);
-        printf("%-20s %7zu %14.1f %14.1f %14.0f\n", names[k], c.n,
+        fprintf(human, "%-20s %7zu %14.1f %14.1f %14.0f\n", names[k], c.n,
                1e9 * t_nobuf / (double)c.n, 1e9 * t_buf / (double)c.n,
                1.0 / t_nobuf);
+        char key[64];
+        snprintf(key, sizeof key, "%s_ns_per_step", names[k]);
+        figure(key, 1e9 * t_nobuf / (double)c.n);
+        snprintf(key, sizeof key, "%s_ns_per_step_with_record", names[k]);
+        figure(key, 1e9 * t_buf / (double)c.n);
         free(buf);
         lev_cycle_free(&c);
     }
@@ -117,8 +150,11 @@ int main(int argc, char **argv)
             if (lev_cycle_builtin(names[k], 1.0, &c, &err))
                 return 1;
             double t_nobuf = time_cycle(mt, &c, NULL, min_s, 5, &sink);
-            printf("%-20s %7zu %14.1f %14s %14.0f   (temperature model, 0 degC)\n",
+            fprintf(human, "%-20s %7zu %14.1f %14s %14.0f   (temperature model, 0 degC)\n",
                    names[k], c.n, 1e9 * t_nobuf / (double)c.n, "", 1.0 / t_nobuf);
+            char key[64];
+            snprintf(key, sizeof key, "%s_thermal_ns_per_step", names[k]);
+            figure(key, 1e9 * t_nobuf / (double)c.n);
             lev_cycle_free(&c);
         }
         free(mt);
@@ -138,7 +174,8 @@ int main(int argc, char **argv)
         n += 10000;
         t = now_s() - t0;
     } while (t < min_s);
-    printf("%-20s %7s %14.1f\n", "lev_step_advance", "-", 1e9 * t / (double)n);
+    fprintf(human, "%-20s %7s %14.1f\n", "lev_step_advance", "-", 1e9 * t / (double)n);
+    figure("lev_step_advance_ns", 1e9 * t / (double)n);
     /* the range test: repeat until the battery is empty */
     for (int k = 0; k < 2; k++) {
         const char *name = k ? "WMTC_PART1_REDUCED" : "ECE15";
@@ -147,8 +184,11 @@ int main(int argc, char **argv)
             return 1;
         lev_range_result r;
         double best = time_range(m, &c, &r);
-        printf("range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
+        fprintf(human, "range test %-19s %.1f repetitions, %zu steps, %.2f ms, %.0f ns/step\n",
                name, r.cycles, r.steps, 1e3 * best, 1e9 * best / (double)r.steps);
+        char key[64];
+        snprintf(key, sizeof key, "range_%s_ms", name);
+        figure(key, 1e3 * best);
         lev_cycle_free(&c);
     }
     /* a range test of about 1000 repetitions: ECE-15 on a pack ten times
@@ -164,9 +204,10 @@ int main(int argc, char **argv)
             return 1;
         lev_range_result r;
         double best = time_range(mb, &c, &r);
-        printf("range test ECE15, pack x10  %.1f repetitions, %zu steps, %.2f ms, "
+        fprintf(human, "range test ECE15, pack x10  %.1f repetitions, %zu steps, %.2f ms, "
                "%.0f ns/step\n", r.cycles, r.steps, 1e3 * best,
                1e9 * best / (double)r.steps);
+        figure("range_ECE15_1000_repetitions_ms", 1e3 * best);
         lev_cycle_free(&c);
         free(mb);
     }
@@ -193,7 +234,8 @@ int main(int argc, char **argv)
         lev_estimate q;
         lev_estimator_query(e, NULL, &q);
         sink += q.soc;
-        printf("%-20s %7s %14.1f\n", "lev_estimator_update", "-", 1e9 * b / (double)k);
+        fprintf(human, "%-20s %7s %14.1f\n", "lev_estimator_update", "-", 1e9 * b / (double)k);
+        figure("lev_estimator_update_ns", 1e9 * b / (double)k);
         free(e);
     }
     /* eco-driving: the programme on UDDS (10.8 km for the default vehicle,
@@ -215,7 +257,8 @@ int main(int argc, char **argv)
             sink += er->eco_sum.e_battery_J;
             lev_eco_free(er);
         }
-        printf("lev_eco UDDS (1.05)        %.3f s for the profile and both runs\n", best);
+        fprintf(human, "lev_eco UDDS (1.05)        %.3f s for the profile and both runs\n", best);
+        figure("lev_eco_UDDS_s", best);
         free(er);
         lev_cycle_free(&u);
     }
@@ -252,8 +295,10 @@ int main(int argc, char **argv)
             sink += lg.q[LEV_LOG_SPEED][lg.n - 1];
             lev_log_free(&lg);
         }
-        printf("CSV reader, %zu rows: cycle %.0f ns/row, log %.0f ns/row\n", rows,
+        fprintf(human, "CSV reader, %zu rows: cycle %.0f ns/row, log %.0f ns/row\n", rows,
                1e9 * best_c / (double)rows, 1e9 * best_l / (double)rows);
+        figure("cycle_reader_ns_per_row", 1e9 * best_c / (double)rows);
+        figure("log_reader_ns_per_row", 1e9 * best_l / (double)rows);
         free(text);
     }
     /* the number writer of every CSV and JSON file: %.10g of values of the
@@ -277,13 +322,23 @@ int main(int argc, char **argv)
             best = b < best ? b : best;
             sink += (double)total;
         }
-        printf("lev_format_double    %7s %14.1f   ns per number (%%.10g)\n", "-",
+        fprintf(human, "lev_format_double    %7s %14.1f   ns per number (%%.10g)\n", "-",
                1e9 * best / (8.0 * NV));
+        figure("lev_format_double_ns", 1e9 * best / (8.0 * NV));
         free(xs);
     }
     struct rusage ru;
-    if (getrusage(RUSAGE_SELF, &ru) == 0)
-        printf("peak RSS of this benchmark: %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
+    if (getrusage(RUSAGE_SELF, &ru) == 0) {
+        fprintf(human, "peak RSS of this benchmark: %.1f MB\n", (double)ru.ru_maxrss / 1024.0);
+        figure("peak_rss_MB", (double)ru.ru_maxrss / 1024.0);
+    }
+    if (json) {
+        printf("{\n  \"levsim_version\": \"%s\",\n  \"seconds_per_figure\": %g", LEVSIM_VERSION,
+               min_s);
+        for (int k = 0; k < nfig; k++)
+            printf(",\n  \"%s\": %.6g", figures[k].key, figures[k].value);
+        printf("\n}\n");
+    }
     if (sink == 12345.678)
         puts("");
     free(m);
