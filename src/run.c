@@ -319,7 +319,7 @@ int lev_runner_push(lev_runner *r, double speed_mps, double grade_rad,
                         "the run has stopped (at step %zu)", r->i);
     const lev_model *m = r->m;
     const size_t i = r->i;
-    lev_step *s = out ? out : &r->local;
+    lev_step *restrict s = out ? out : &r->local;
     if (i == 0) {
         /* the pack starts at the given temperature, else at the first
          * ambient */
