@@ -35,6 +35,10 @@ static const char ECO_HELP[] =
     "  --ds-m D             distance grid; default 10 m\n"
     "  --dv-mps V           speed grid; default 0.25 m/s\n"
     "  --soc0 X             initial SOC; default 1\n"
+    "  --speed-limits=no    ignore the log's posted speed limits (a\n"
+    "                       speed_limit column, or one mapped as speed_limit:\n"
+    "                       by default the eco profile keeps to them, even\n"
+    "                       where that takes more time than the budget)\n"
     "  --out FILE           the eco profile (time_s,speed_kmh)\n"
     "  --json FILE          the figures as JSON\n"
     "  --quiet              print nothing on success\n"
@@ -115,6 +119,14 @@ static void advice(FILE *f, const lev_eco_result *r)
                 "fall by %.1f %% of the trip's energy.\n", 100.0 * dmot / e0);
         said++;
     }
+    if (r->over_limit_s[0] > 0.0) {
+        fprintf(f, "  - Keep to the posted limits: the original drove %.0f s above "
+                "them, the eco profile %.0f s%s.\n", r->over_limit_s[0],
+                r->over_limit_s[1],
+                r->limited ? " (where the limits cost time, it drives the fastest "
+                             "profile within them)" : "");
+        said++;
+    }
     if (!said)
         fprintf(f, "  - The original is already close to the most economical "
                 "profile in this time: nothing to change that saves 2 %% or "
@@ -126,7 +138,7 @@ int cmd_eco(int argc, char **argv)
     const char *vehicle = NULL, *cycle = NULL, *log = NULL, *mapping = NULL;
     const char *out = NULL, *json = NULL;
     cli_list sets = {0};
-    int quiet = 0;
+    int quiet = 0, use_limits = 1;
     lev_eco_options eo;
     lev_eco_options_default(&eo);
     double dt = 1.0;
@@ -141,6 +153,7 @@ int cmd_eco(int argc, char **argv)
         {"--ds-m", CLI_NUMBER, &eo.ds_m},    {"--dv-mps", CLI_NUMBER, &eo.dv_mps},
         {"--soc0", CLI_NUMBER, &eo.soc0},    {"--out", CLI_STRING, &out},
         {"--json", CLI_STRING, &json},       {"--quiet", CLI_FLAG, &quiet},
+        {"--speed-limits", CLI_FLAG, &use_limits},
         {NULL, 0, NULL}};
     int pr = cli_parse_options("eco", argc, argv, opts, ECO_HELP);
     if (pr)
@@ -174,12 +187,33 @@ int cmd_eco(int argc, char **argv)
         return EXIT_INPUT;
     }
     lev_cycle c = {0};
-    int st = log ? lev_trip_cycle_load(log, mapping, &c, &err)
-                 : cli_load_cycle(cycle ? cycle : "ECE15", dt, &c, &err);
+    double *limits = NULL; /* the log's posted speed limits, per sample */
+    int st;
+    if (log) {
+        lev_log_mapping lm;
+        lev_log_mapping_init(&lm);
+        st = mapping ? lev_log_mapping_load(mapping, &lm, &err) : LEV_OK;
+        static lev_trip trip;
+        if (!st)
+            st = lev_trip_load(log, &lm, NULL, &trip, &err);
+        if (!st) {
+            c = trip.cycle; /* the trip's arrays move here */
+            memset(&trip.cycle, 0, sizeof trip.cycle);
+            snprintf(c.name, sizeof c.name, "%s", trip.name);
+            if (use_limits) {
+                limits = trip.speed_limit_mps;
+                trip.speed_limit_mps = NULL;
+            }
+            lev_trip_free(&trip);
+        }
+    } else {
+        st = cli_load_cycle(cycle ? cycle : "ECE15", dt, &c, &err);
+    }
     if (st) {
         fprintf(stderr, "levsim eco: %s\n", err.message);
         return EXIT_INPUT;
     }
+    eo.speed_limit_mps = limits;
     lev_model *m = malloc(sizeof *m);
     lev_eco_result *r = malloc(sizeof *r);
     int rc = EXIT_OK_;
@@ -213,6 +247,11 @@ int cmd_eco(int argc, char **argv)
                a->e_battery_J / 3.6e6, b->e_battery_J / 3.6e6, -saving);
         printf("%-26s %12.1f %12.1f\n", "Wh/km", a->battery_Wh_per_km,
                b->battery_Wh_per_km);
+        if (limits)
+            printf("%-26s %12.0f %12.0f   (the log's posted limits; %d part%s "
+                   "at the fastest within them)\n", "time over the limit s",
+                   r->over_limit_s[0], r->over_limit_s[1], r->limited,
+                   r->limited == 1 ? "" : "s");
         printf("\nwhere the energy goes (Wh)  original          eco     change\n");
         double f0[8], f1[8];
         flows_of(r, 0, f0);
@@ -281,6 +320,7 @@ done:
         lev_eco_free(r);
     free(r);
     free(m);
+    free(limits);
     lev_cycle_free(&c);
     return rc;
 }

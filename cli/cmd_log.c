@@ -256,7 +256,8 @@ static int write_resampled(const char *path, lev_log *parts, size_t nparts,
         fputs(",speed_filtered_kmh", f);
     static const char *const COLS[LEV_LOG_QTY_COUNT] = {
         NULL, NULL, "lat_deg", "lon_deg", "alt_m", "motor_rpm", "soc_pct",
-        "current_A", "voltage_V", "ambient_C", "aux_power_W"};
+        "current_A", "voltage_V", "ambient_C", "aux_power_W", "mass_kg",
+        "speed_limit_kmh"};
     for (int q = 2; q < LEV_LOG_QTY_COUNT; q++)
         if (g0->q[q])
             fprintf(f, ",%s", COLS[q]);
@@ -277,6 +278,8 @@ static int write_resampled(const char *path, lev_log *parts, size_t nparts,
                 double x = g->q[q][i];
                 if (q == LEV_LOG_MOTOR)
                     x *= 30.0 / 3.14159265358979323846;
+                else if (q == LEV_LOG_LIMIT)
+                    x *= 3.6;
                 else if (q == LEV_LOG_SOC)
                     x *= 100.0;
                 fputc(',', f);

@@ -58,7 +58,8 @@ static const char *const ECO_KEYS[] = {
     "motor_loss_eco_Wh", "battery_loss_orig_Wh", "battery_loss_eco_Wh",
     "driveline_loss_orig_Wh", "driveline_loss_eco_Wh", "aux_orig_Wh",
     "aux_eco_Wh", "parts", "stops", "kept", "lambda_J_per_s",
-    "energy_dp_kWh", "dp_seconds"};
+    "energy_dp_kWh", "dp_seconds", "over_limit_orig_s", "over_limit_eco_s",
+    "limited_parts"};
 
 int lev_eco_key_count(void)
 {
@@ -86,7 +87,8 @@ int lev_eco_values(const lev_eco_result *r, double *vals, int n)
         r->battery_loss_J[1] / 3600.0, r->driveline_loss_J[0] / 3600.0,
         r->driveline_loss_J[1] / 3600.0, r->aux_J[0] / 3600.0,
         r->aux_J[1] / 3600.0, (double)r->nseg, (double)r->stops,
-        (double)r->kept, r->lambda_J_per_s, r->e_dp_J / 3.6e6, r->dp_seconds};
+        (double)r->kept, r->lambda_J_per_s, r->e_dp_J / 3.6e6, r->dp_seconds,
+        r->over_limit_s[0], r->over_limit_s[1], (double)r->limited};
     int k = 0;
     for (; k < n && k < (int)(sizeof v / sizeof *v); k++)
         vals[k] = v[k];
@@ -133,6 +135,9 @@ typedef struct part {
     double soc;      /* the original run's SOC half-way through the part:
                         the battery the transitions are costed with (its
                         charge limits change with it)                    */
+    int *kcap;       /* with speed limits: the highest speed index at each
+                        point 1 .. nsteps - 1 (the ends are the original's
+                        own speeds), else NULL                           */
 } part;
 
 typedef struct eco_ctx {
@@ -195,6 +200,7 @@ static void part_free(part *p)
     free(p->e);
     free(p->t);
     free(p->choice);
+    free(p->kcap);
     memset(p, 0, sizeof *p);
 }
 
@@ -234,6 +240,28 @@ static int part_build(const eco_ctx *x, part *p, lev_error *err)
     if (p->k_end > p->K)
         p->k_end = p->K;
     int K1 = p->K + 1;
+    if (o->speed_limit_mps) {
+        /* the lowest posted limit over the distance either side of each
+         * point (a limit that changes between two points caps both, so
+         * that the constant acceleration between them keeps to it) */
+        p->kcap = malloc((size_t)(p->nsteps + 1) * sizeof *p->kcap);
+        if (!p->kcap)
+            return lev_fail(err, LEV_E_NOMEM, "", 0, "", "out of memory");
+        size_t q0 = p->a;
+        for (int s = 0; s <= p->nsteps; s++) {
+            double d0 = x->cum[p->a] + (s - 1) * p->h, d1 = x->cum[p->a] + (s + 1) * p->h;
+            while (q0 < p->b && x->cum[q0 + 1] < d0)
+                q0++;
+            double lim = INFINITY;
+            for (size_t q = q0; q <= p->b && (q == q0 || x->cum[q] <= d1); q++) {
+                double l = o->speed_limit_mps[q];
+                if (l > 0.0 && l < lim)
+                    lim = l;
+            }
+            int k = isfinite(lim) ? (int)floor(lim / p->dv + 1e-9) : p->K;
+            p->kcap[s] = k < p->K ? k : p->K;
+        }
+    }
     p->per_point = x->c->grade_rad != NULL;
     size_t npts = p->per_point ? (size_t)p->nsteps : 1;
     p->jlo = malloc(npts * (size_t)K1 * sizeof *p->jlo);
@@ -310,6 +338,9 @@ static void part_solve(part *p, double lambda, double *J_next, double *J_cur)
             J_cur[i] = best;
             p->choice[(size_t)s * (size_t)K1 + (size_t)i] = (unsigned short)bj;
         }
+        if (p->kcap && s > 0) /* above the limit at this point: no path */
+            for (int i = p->kcap[s] + 1; i < K1; i++)
+                J_cur[i] = INFINITY;
         double *tmp = J_next;
         J_next = J_cur;
         J_cur = tmp;
@@ -546,7 +577,19 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
                 if (p->t_dp <= limit)
                     break;
                 if (hi > 1e8) {
-                    p->kept = 1; /* none as fast as the original on the grids */
+                    /* none as fast as the original on the grids: within
+                     * speed limits, the budget is counted from the
+                     * fastest profile that keeps to them (the limits
+                     * cost that time, the budget the rest); else the
+                     * original's own profile */
+                    if (o->speed_limit_mps && isfinite(p->t_dp) &&
+                        o->time_budget * p->t_dp > limit) {
+                        r->limited++;
+                        limit = o->time_budget * p->t_dp;
+                        lo = 0.0;
+                        continue; /* hi already meets it: bisect below */
+                    }
+                    p->kept = 1;
                     break;
                 }
                 lo = hi;
@@ -723,6 +766,28 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
     flows(se, r->eco.n, dt, &r->aero_J[1], &r->roll_J[1], &r->grade_J[1],
           &r->friction_J[1], &r->motor_loss_J[1], &r->battery_loss_J[1],
           &r->driveline_loss_J[1], &r->aux_J[1]);
+    /* time above the posted limits, each run at its own distance */
+    r->over_limit_s[0] = r->over_limit_s[1] = NAN;
+    if (o->speed_limit_mps) {
+        const double tol = 1.0 / 3.6;
+        double over = 0.0;
+        for (size_t q = 1; q < n; q++) {
+            double l = o->speed_limit_mps[q];
+            over += l > 0.0 && so[q].speed_mps > l + tol ? dt : 0.0;
+        }
+        r->over_limit_s[0] = over;
+        over = 0.0;
+        double d = 0.0;
+        size_t k = 0;
+        for (size_t q = 1; q < r->eco.n; q++) {
+            d += se[q].distance_m;
+            while (k + 1 < n && x.cum[k] < d - 1e-9)
+                k++;
+            double l = o->speed_limit_mps[k];
+            over += l > 0.0 && se[q].speed_mps > l + tol ? dt : 0.0;
+        }
+        r->over_limit_s[1] = over;
+    }
     /* each part in both runs: the original's samples a .. b, the eco's
      * from the sample at or before its start to the last within it */
     for (int q = 0; q < np; q++) {

@@ -18,7 +18,7 @@
 
 static const char *const QTY_NAMES[LEV_LOG_QTY_COUNT] = {
     "time", "speed", "lat", "lon", "alt", "motor_speed", "soc", "current",
-    "voltage", "ambient", "aux_power", "mass"};
+    "voltage", "ambient", "aux_power", "mass", "speed_limit"};
 
 /* Accepted spellings of each unit (first is the canonical name). */
 static const struct {
@@ -48,7 +48,8 @@ static const int QTY_UNITS[LEV_LOG_QTY_COUNT][3] = {
     {LEV_UNIT_M, 0, 0},               {LEV_UNIT_RPM, LEV_UNIT_RADPS, 0},
     {LEV_UNIT_PCT, LEV_UNIT_FRACTION, 0}, {LEV_UNIT_A, LEV_UNIT_A_NEG, 0},
     {LEV_UNIT_V, 0, 0},               {LEV_UNIT_C, 0, 0},
-    {LEV_UNIT_W, LEV_UNIT_KW, 0},     {LEV_UNIT_KG, 0, 0}};
+    {LEV_UNIT_W, LEV_UNIT_KW, 0},     {LEV_UNIT_KG, 0, 0},
+    {LEV_UNIT_KMH, LEV_UNIT_MPS, 0}};
 
 /* Standard column names tried, in order, for a quantity not mapped. */
 static const struct {
@@ -79,6 +80,9 @@ static const struct {
     {LEV_LOG_VOLTAGE, "voltage_V", LEV_UNIT_V},
     {LEV_LOG_VOLTAGE, "batt_voltage_V", LEV_UNIT_V},
     {LEV_LOG_VOLTAGE, "battery_voltage_V", LEV_UNIT_V},
+    /* a posted limit changes no simulation, only eco-driving's profile */
+    {LEV_LOG_LIMIT, "speed_limit_kmh", LEV_UNIT_KMH},
+    {LEV_LOG_LIMIT, "speed_limit_mps", LEV_UNIT_MPS},
     /* no standard names for ambient, aux_power and mass: they change a
      * simulation (or refuse a log for a sentinel value) and are used only
      * when mapped (--column ambient=COL:C, a mapping file) */
@@ -213,7 +217,7 @@ int lev_log_mapping_set(lev_log_mapping *m, const char *assignment,
         return lev_fail(err, LEV_E_UNKNOWN, file, line, qname,
                         "unknown quantity '%s'; quantities: time, speed, lat, "
                         "lon, alt, motor_speed, soc, current, voltage, ambient, aux_power, "
-                        "mass",
+                        "mass, speed_limit",
                         qname);
 
     const char *cb = eq + 1, *ce = eq + 1 + strlen(eq + 1);
@@ -668,6 +672,11 @@ static int parse_rows(reader *r, csv_reader *rd, csv_field *f, lev_log *log,
                                 "offset and set to 0) and below 10 MW", x,
                                 r->unit[q] == LEV_UNIT_KW ? "kW" : "W",
                                 LEV_LOG_AUX_OFFSET_W);
+            if (q == LEV_LOG_LIMIT && !(si >= 0.0 && si <= LEV_CYCLE_SPEED_MAX_MPS))
+                return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
+                                r->names[c],
+                                "speed limit %g: a posted limit is from 0 (none "
+                                "known) to %g km/h", x, LEV_CYCLE_SPEED_MAX_MPS * 3.6);
             if (q == LEV_LOG_MASS && !(si >= 10.0 && si <= 1e5))
                 return lev_fail(r->err, LEV_E_INVALID, r->file, *number,
                                 r->names[c],

@@ -32,6 +32,7 @@ void lev_trip_free(lev_trip *t)
     free(t->soc);
     free(t->current_A);
     free(t->voltage_V);
+    free(t->speed_limit_mps);
     free(t->line);
     memset(t, 0, sizeof *t);
 }
@@ -120,6 +121,7 @@ int lev_trip_from_log(const lev_log *clean, const lev_trip_options *o_in,
     take(&r, LEV_LOG_SOC, &out->soc);
     take(&r, LEV_LOG_CURRENT, &out->current_A);
     take(&r, LEV_LOG_VOLTAGE, &out->voltage_V);
+    take(&r, LEV_LOG_LIMIT, &out->speed_limit_mps);
     for (int q = 0; q < LEV_LOG_QTY_COUNT; q++)
         out->dropped_line[q] = clean->empty_dropped[q] ? clean->empty_line[q] : 0;
     if (clean->q[LEV_LOG_MASS]) {

@@ -114,6 +114,80 @@ int main(void)
         for (const char *const *name = lev_cycle_builtin_names(); *name; name++)
             one(m, *name, r);
     }
+    /* posted limits: 40 km/h over the middle of a 60 km/h run.  The eco
+     * profile keeps to them everywhere (its speed against the limit where
+     * it has driven as far, within the 1 km/h of over_limit_s); without
+     * them it drives faster than 40 there (the case tests something); the
+     * limit costs more time than the 5 % budget, so the part is driven at
+     * the fastest profile within them (limited) */
+    {
+        lev_vehicle lv;
+        lev_error le;
+        lev_vehicle_preset("changchun", &lv, &le);
+        lev_model_init(m, &lv, &le);
+        enum { N = 260 };
+        static double t[N], sp[N], lim[N];
+        for (size_t i = 0; i < N; i++) {
+            t[i] = (double)i;
+            sp[i] = i < 12 ? 1.4 * (double)i : i > N - 14 ? (double)(N - 1 - i) * 1.3
+                                                          : 60.0 / 3.6;
+            if (sp[i] > 60.0 / 3.6)
+                sp[i] = 60.0 / 3.6;
+        }
+        sp[N - 1] = 0.0;
+        lev_cycle lc;
+        CHECK(lev_cycle_from_samples("limits", N, t, sp, NULL, 1.0, &lc, &le) == LEV_OK);
+        /* the limit by the original's distance: 40 km/h from 1.2 to 2.6 km */
+        double d = 0.0;
+        for (size_t i = 0; i < lc.n; i++) {
+            if (i)
+                d += 0.5 * (lc.speed_mps[i] + lc.speed_mps[i - 1]);
+            lim[i] = d > 1200.0 && d < 2600.0 ? 40.0 / 3.6 : (i % 2 ? 0.0 : 120.0 / 3.6); /* 0: none known */
+        }
+        lev_eco_options o;
+        lev_eco_options_default(&o);
+        CHECK(lev_eco(m, &lc, &o, r, &le) == LEV_OK);
+        double vmid_free = 0.0;
+        d = 0.0;
+        for (size_t i = 0; i < r->eco.n; i++) {
+            if (i)
+                d += 0.5 * (r->eco.speed_mps[i] + r->eco.speed_mps[i - 1]);
+            if (d > 1400.0 && d < 2400.0 && r->eco.speed_mps[i] > vmid_free)
+                vmid_free = r->eco.speed_mps[i];
+        }
+        CHECK_(vmid_free > 45.0 / 3.6, "without limits %.1f km/h in the middle",
+               vmid_free * 3.6);
+        CHECK(isnan(r->over_limit_s[0]) && isnan(r->over_limit_s[1]) && r->limited == 0);
+        lev_eco_free(r);
+        o.speed_limit_mps = lim;
+        CHECK(lev_eco(m, &lc, &o, r, &le) == LEV_OK);
+        double worst = -1e9;
+        size_t k = 0;
+        double *cum = malloc(lc.n * sizeof *cum);
+        cum[0] = 0.0;
+        for (size_t i = 1; i < lc.n; i++)
+            cum[i] = cum[i - 1] + 0.5 * (lc.speed_mps[i] + lc.speed_mps[i - 1]);
+        d = 0.0;
+        for (size_t i = 0; i < r->eco.n; i++) {
+            if (i)
+                d += 0.5 * (r->eco.speed_mps[i] + r->eco.speed_mps[i - 1]);
+            while (k + 1 < lc.n && cum[k] < d)
+                k++;
+            double over = lim[k] > 0.0 ? r->eco.speed_mps[i] - lim[k] : 0.0;
+            worst = over > worst ? over : worst;
+        }
+        free(cum);
+        CHECK_(worst <= 0.3 / 3.6, "the eco profile %.2f km/h above a limit", worst * 3.6);
+        CHECK_(r->over_limit_s[0] > 30.0 && r->over_limit_s[1] == 0.0,
+               "over the limit: original %g s, eco %g s", r->over_limit_s[0],
+               r->over_limit_s[1]);
+        CHECK_(r->limited == 1 && r->kept == 0 && r->time_eco_s > r->time_limit_s,
+               "limited %d, kept %d, time %g s against %g", r->limited, r->kept,
+               r->time_eco_s, r->time_limit_s);
+        CHECK(r->eco_sum.e_battery_J < r->orig_sum.e_battery_J);
+        lev_eco_free(r);
+        lev_cycle_free(&lc);
+    }
     /* a hill: the eco profile drives the same road, its climb included */
     {
         lev_vehicle hv;

@@ -47,6 +47,12 @@ typedef struct lev_eco_options {
                                 original itself does; default 1.2       */
     double decel_max_mps2;   /* default 1.2 (within a BEV's regeneration)*/
     double soc0;             /* default 1                                */
+    const double *speed_limit_mps; /* the posted limit at each of the
+                                cycle's samples (a log's speed_limit
+                                column; 0: none known there), or NULL: the
+                                profile keeps to it wherever the original
+                                drove, even where that takes more time
+                                than the budget gives; default NULL      */
 } lev_eco_options;
 
 void lev_eco_options_default(lev_eco_options *o);
@@ -85,6 +91,13 @@ typedef struct lev_eco_result {
                                    (no profile on the grids joins their ends
                                    within their time)                      */
     double dp_seconds;          /* the programme's own run time            */
+    /* with speed limits: the time each run spends above the limit (more
+     * than 1 km/h over; the eco profile's limit taken where it has driven
+     * as far), and the parts whose fastest profile within the limits
+     * takes more than their share of the budget (driven at that fastest
+     * profile); NAN and 0 without limits */
+    double over_limit_s[2];
+    int limited;
 } lev_eco_result;
 
 /* Solves the eco profile of cycle c for model m.  A part no profile on the

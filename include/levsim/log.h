@@ -54,6 +54,9 @@ typedef enum lev_log_qty {
                             W; negative values are refused with the line    */
     LEV_LOG_MASS,        /* the vehicle's mass on the trip (with its payload),
                             kg; 10 .. 1e5, else refused with the line       */
+    LEV_LOG_LIMIT,       /* the posted speed limit where the vehicle is, m/s
+                            (eco-driving keeps to it); 0: none known; a
+                            negative one is refused with the line          */
     LEV_LOG_QTY_COUNT
 } lev_log_qty;
 

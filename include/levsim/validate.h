@@ -79,6 +79,8 @@ typedef struct lev_trip {
     double mass_kg;               /* the vehicle's mass on this trip (the
                                      median of a mapped mass column); 0:
                                      the vehicle's own                     */
+    double *speed_limit_mps;      /* the posted limit at each sample (0:
+                                     none known), or NULL                  */
 } lev_trip;
 
 /* Resamples a cleaned log (lev_log_clean, one segment) to o->dt_s, filters

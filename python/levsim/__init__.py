@@ -1077,16 +1077,27 @@ class EcoResult:
 
 
 def eco(vehicle="quadricycle", cycle="ECE15", time_budget=1.05, soc0=1.0, dt=1.0,
-        set=None, **options):
+        set=None, speed_limit_kmh=None, **options):
     """The eco profile of `cycle` for `vehicle` within `time_budget` times
     the original's time (lev_eco; options as lev_eco_options: stop_min_s,
-    ds_m, dv_mps, accel_max_mps2, decel_max_mps2)."""
+    ds_m, dv_mps, accel_max_mps2, decel_max_mps2).  speed_limit_kmh: the
+    posted limit at each of the cycle's samples (0: none known there); the
+    profile keeps to it."""
     v = vehicle if isinstance(vehicle, Vehicle) and not set else Vehicle(vehicle, set=set)
     c = cycle if isinstance(cycle, Cycle) else _named_cycle(cycle, dt)
     o = ffi.new("lev_eco_options *")
     lib.lev_eco_options_default(o)
     o.time_budget = float(time_budget)
     o.soc0 = float(soc0)
+    limits = None
+    if speed_limit_kmh is not None:
+        limits = np.ascontiguousarray(np.asarray(speed_limit_kmh, dtype=float) / 3.6)
+        if limits.shape != (int(c._c.n),):
+            raise ValueError("eco(): speed_limit_kmh needs one value per sample "
+                             "of the cycle (%d), has %s" % (int(c._c.n), limits.shape))
+        if not np.all(np.isfinite(limits)) or np.any(limits < 0.0):
+            raise ValueError("eco(): speed limits must be finite and >= 0 km/h")
+        o.speed_limit_mps = ffi.from_buffer("double[]", limits)
     for k, x in options.items():
         if k not in ("stop_min_s", "ds_m", "dv_mps", "accel_max_mps2", "decel_max_mps2"):
             raise TypeError("eco(): unknown option %r" % (k,))

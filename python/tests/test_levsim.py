@@ -349,6 +349,9 @@ def test_eco_equals_cli_and_replays(tmp_path):
     for k in levsim.ECO_KEYS:
         if k == "dp_seconds":  # a timing
             continue
+        if cli[k] is None:  # no number (no speed limits given)
+            assert r.summary[k] is None, k
+            continue
         assert math.isclose(r.summary[k], cli[k], rel_tol=1e-9, abs_tol=1e-9), k
     again = levsim.run("changchun", r.profile).summary["battery_energy_kWh"]
     assert math.isclose(again, r.summary["energy_eco_kWh"], rel_tol=1e-12)
@@ -386,3 +389,16 @@ def test_estimator_on_the_models_own_trip():
     assert "forgetting" in err.value.message
     with pytest.raises(TypeError):
         levsim.Estimator("changchun", nonsense=1)
+
+
+def test_eco_keeps_to_speed_limits():
+    """Posted limits given per sample: the original drives above them, the
+    eco profile does not; a limit array of the wrong length is refused."""
+    c = levsim.Cycle("UDDS")
+    limits = np.full(len(c), 50.0)
+    r = levsim.eco("changchun", c, time_budget=1.05, speed_limit_kmh=limits)
+    assert r.summary["over_limit_orig_s"] > 60.0
+    assert r.summary["over_limit_eco_s"] == 0.0
+    assert r.profile.speed_mps.max() * 3.6 <= 50.0 + 0.5
+    with pytest.raises(ValueError):
+        levsim.eco("changchun", c, speed_limit_kmh=limits[:-1])

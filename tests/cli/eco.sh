@@ -26,6 +26,17 @@ done
 # a logged trip
 expect 0 "advice (saving" -- "$LEVSIM" eco --vehicle twizy --log "$SRC/data/logs/twizy_T3_05_25_2021_1.csv" \
   --mapping "$SRC/data/logs/twizy.map" --time-budget 1.05 --soc0 0.56
+# its posted limits (the log's speed_limit_kmh column): kept to by default,
+# reported, and ignored when asked
+expect 0 "time over the limit s" -- "$LEVSIM" eco --vehicle twizy \
+  --log "$SRC/data/logs/twizy_T3_05_25_2021_1.csv" --mapping "$SRC/data/logs/twizy.map" \
+  --soc0 0.56 --json "$TMP/eco_lim.json"
+check "the original drives above the posted limits, the eco profile never" \
+  awk -v a="$(jget over_limit_orig_s "$TMP/eco_lim.json")" -v b="$(jget over_limit_eco_s "$TMP/eco_lim.json")" \
+  'BEGIN { exit !(a > 10 && b == 0) }'
+"$LEVSIM" eco --vehicle twizy --log "$SRC/data/logs/twizy_T3_05_25_2021_1.csv" \
+  --mapping "$SRC/data/logs/twizy.map" --soc0 0.56 --speed-limits=no > "$TMP/eco_nolim.txt"
+check "--speed-limits=no: no limits" sh -c "! grep -q 'over the limit' '$TMP/eco_nolim.txt'"
 expect 1 "from 1 to 10, is 0.9" -- "$LEVSIM" eco --time-budget 0.9
 expect 1 "give --cycle or --log, not both" -- "$LEVSIM" eco --cycle ECE15 --log x.csv
 expect 2 "nothing to drive" -- sh -c "printf 'time_s,speed_kmh\n0,0\n1,0\n2,0\n' > '$TMP/still.csv' && '$LEVSIM' eco --cycle '$TMP/still.csv'"
