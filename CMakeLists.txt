@@ -58,7 +58,9 @@ set_target_properties(levsim_shared PROPERTIES OUTPUT_NAME levsim EXPORT_NAME le
 
 # The command: every cli/*.c (one file per subcommand, plus shared output).
 file(GLOB LEVSIM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.c)
-add_executable(levsim-cli ${LEVSIM_CLI_SOURCES})
+# the files levsim report writes beside index.html (uPlot, the page script)
+include(cmake/assets.cmake)
+add_executable(levsim-cli ${LEVSIM_CLI_SOURCES} ${LEVSIM_ASSET_SOURCES})
 set_target_properties(levsim-cli PROPERTIES OUTPUT_NAME levsim)
 target_compile_options(levsim-cli PRIVATE ${LEVSIM_WARNINGS})
 target_link_libraries(levsim-cli PRIVATE levsim)

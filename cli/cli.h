@@ -140,6 +140,15 @@ int cli_stdout_check(void);
 /* x as "%.10g" writes it (lev_format_double: the same bytes, faster). */
 void cli_put_g10(FILE *f, double x);
 
+/* The files levsim report writes beside index.html, embedded at build time
+ * (cmake/assets.cmake): vendor/uplot's and cli/report_page.js. */
+struct cli_asset {
+    const char *name;
+    const unsigned char *data;
+    size_t len;
+};
+const struct cli_asset *cli_assets(size_t *count);
+
 int write_steps_csv(const char *path, const lev_step *steps, size_t n);
 /* The same for a writer that streams the steps: begin writes the header,
  * each row one step (the writer keeps each column's last text). */

@@ -8,6 +8,7 @@
 #include "plot.h"
 
 #include <ctype.h>
+#include <stddef.h>
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -334,6 +335,188 @@ static void log_table(FILE *f, const plot_job *j)
     fputs("</table>\n", f);
 }
 
+/* ---- the interactive time series -------------------------------------- */
+
+/* A series the page draws over time: its name and where step i's value
+ * comes from (a member of the run's step, an array per step, or a line
+ * a + b t), times scale. */
+typedef struct iseries {
+    const char *name;
+    const double *base; /* an array per step, or NULL                      */
+    size_t offset;      /* else the step's member (bytes)                  */
+    double scale;
+    double a, b;        /* with line: a + b t                               */
+    int line;
+} iseries;
+
+#define ISERIES_MAX 16
+#define IBUCKETS 2000
+#define IDIRECT_MAX 8000 /* up to this many steps, every step is drawn */
+
+static double iseries_at(const iseries *s, const plot_job *j, size_t i)
+{
+    if (s->line)
+        return (s->a + s->b * j->steps[i].time_s) * s->scale;
+    if (s->base)
+        return s->base[i] * s->scale;
+    double v;
+    memcpy(&v, (const char *)&j->steps[i] + s->offset, sizeof v);
+    return v * s->scale;
+}
+
+static void js_num(FILE *f, double x)
+{
+    if (isfinite(x))
+        cli_put_g10(f, x);
+    else
+        fputs("null", f);
+}
+
+/* series.js: window.LEVSIM_DATA, the run's series over time (every step
+ * up to IDIRECT_MAX, else in each of IBUCKETS stretches its first and last
+ * step and each series' lowest and highest: decimated for display, every
+ * extreme kept), and the range test's repetitions. */
+static int write_series_js(const char *path, const plot_job *j, int with_range)
+{
+    size_t n = j->sum.steps;
+    iseries se[ISERIES_MAX];
+    int ns = 0;
+#define STEP_SERIES(nm, member, k)                                             \
+    se[ns++] = (iseries){nm, NULL, offsetof(lev_step, member), k, 0.0, 0.0, 0}
+    STEP_SERIES("speed_target_kmh", speed_target_mps, 3.6);
+    STEP_SERIES("speed_kmh", speed_mps, 3.6);
+    STEP_SERIES("p_wheel_kW", p_wheel_W, 1e-3);
+    STEP_SERIES("p_motor_elec_kW", p_motor_elec_W, 1e-3);
+    STEP_SERIES("p_battery_kW", p_battery_W, 1e-3);
+    STEP_SERIES("current_A", current_A, 1.0);
+    STEP_SERIES("soc_pct", soc, 100.0);
+    if (j->veh.thermal) {
+        STEP_SERIES("battery_temp_C", battery_temp_C, 1.0);
+        STEP_SERIES("ambient_C", ambient_C, 1.0);
+    }
+#undef STEP_SERIES
+    /* the log's trip: its measured SOC, the model from the log's own
+     * initial SOC, and the regression of the measured SOC on time */
+    int trip = j->have_trip && j->trip.soc && j->trip_steps && j->trip.cycle.n == n;
+    double *trip_soc = NULL;
+    if (trip) {
+        trip_soc = malloc(n * sizeof *trip_soc);
+        if (!trip_soc)
+            return -1;
+        for (size_t i = 0; i < n; i++)
+            trip_soc[i] = j->trip_steps[i].soc;
+        se[ns++] = (iseries){"soc_measured_pct", j->trip.soc, 0, 100.0, 0.0, 0.0, 0};
+        se[ns++] = (iseries){"soc_sim_trip_pct", trip_soc, 0, 100.0, 0.0, 0.0, 0};
+        if (j->val.has_soc)
+            se[ns++] = (iseries){"soc_regression_pct", NULL, 0, 100.0,
+                                 j->val.soc_reg_intercept, j->val.soc_reg_slope_per_s, 1};
+    }
+    /* which steps are drawn */
+    unsigned char *keep = calloc(n ? n : 1, 1);
+    if (!keep) {
+        free(trip_soc);
+        return -1;
+    }
+    size_t shown = 0, buckets = n > IDIRECT_MAX ? IBUCKETS : n;
+    for (size_t b = 0; b < buckets; b++) {
+        size_t i0 = n * b / buckets, i1 = n * (b + 1) / buckets;
+        if (i1 <= i0)
+            continue;
+        keep[i0] = 1;
+        keep[i1 - 1] = 1;
+        for (int k = 0; k < ns && n > IDIRECT_MAX; k++) {
+            size_t lo = i0, hi = i0;
+            double vlo = INFINITY, vhi = -INFINITY;
+            for (size_t i = i0; i < i1; i++) {
+                double v = iseries_at(&se[k], j, i);
+                if (v < vlo) {
+                    vlo = v;
+                    lo = i;
+                }
+                if (v > vhi) {
+                    vhi = v;
+                    hi = i;
+                }
+            }
+            keep[lo] = keep[hi] = 1;
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        shown += keep[i];
+    cli_out o;
+    if (cli_out_open(&o, path)) {
+        free(keep);
+        free(trip_soc);
+        return -1;
+    }
+    FILE *f = o.f;
+    fprintf(f, "/* levsim report: the series of index.html's interactive plots "
+               "(every number as steps.csv has it) */\nwindow.LEVSIM_DATA = {\n"
+               "\"n\": %zu, \"shown\": %zu, \"buckets\": %zu,\n\"t\": [",
+            n, shown, n > IDIRECT_MAX ? (size_t)IBUCKETS : (size_t)0);
+    int first = 1;
+    for (size_t i = 0; i < n; i++)
+        if (keep[i]) {
+            if (!first)
+                fputc(',', f);
+            js_num(f, j->steps[i].time_s);
+            first = 0;
+        }
+    fputs("],\n\"series\": {", f);
+    for (int k = 0; k < ns; k++) {
+        fprintf(f, "%s\n\"%s\": [", k ? "," : "", se[k].name);
+        first = 1;
+        for (size_t i = 0; i < n; i++)
+            if (keep[i]) {
+                if (!first)
+                    fputc(',', f);
+                js_num(f, iseries_at(&se[k], j, i));
+                first = 0;
+            }
+        fputc(']', f);
+    }
+    fputs("}", f);
+    if (with_range && j->have_range && j->range.rows) {
+        static const char *const RN[] = {"rep", "soc_end_pct", "wh_per_km"};
+        fputs(",\n\"range\": {", f);
+        for (int c = 0; c < 3; c++) {
+            fprintf(f, "%s\"%s\": [", c ? ", " : "", RN[c]);
+            for (size_t r = 0; r < j->range.rows; r++) {
+                const lev_range_cycle *rc = &j->reps[r];
+                double v = c == 0 ? (double)rc->index : c == 1 ? 100.0 * rc->soc_end
+                                                              : rc->Wh_per_km;
+                if (r)
+                    fputc(',', f);
+                js_num(f, v);
+            }
+            fputc(']', f);
+        }
+        fputs("}", f);
+    }
+    fputs("\n};\n", f);
+    free(keep);
+    free(trip_soc);
+    return cli_out_close(&o);
+}
+
+/* The page's scripts and style: uPlot (vendored, with its licence) and the
+ * page's own script, as built into levsim. */
+static int write_assets(const char *dir)
+{
+    size_t na;
+    const struct cli_asset *a = cli_assets(&na);
+    for (size_t k = 0; k < na; k++) {
+        char path[1100];
+        cli_out o;
+        if (join(path, sizeof path, dir, a[k].name) || cli_out_open(&o, path))
+            return -1;
+        fwrite(a[k].data, 1, a[k].len, o.f);
+        if (cli_out_close(&o))
+            return -1;
+    }
+    return 0;
+}
+
 static int write_index(const char *path, const plot_job *j, const fig_result *figs,
                        size_t nfigs, const int *formats, int nformats,
                        const char *plot_args, int with_range)
@@ -358,7 +541,9 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
           "figure img { width: 100%; height: auto; border: 1px solid #ddd; }\n"
           "figcaption { margin-top: 0.4em; }\n"
           "code { background: #f4f4f4; padding: 0 0.2em; }\n"
-          "</style>\n</head>\n<body>\n<h1>levsim report</h1>\n<p>Vehicle <b>", f);
+          ".levsim-panel { margin: 0.8em 0; }\n"
+          "</style>\n<link rel=\"stylesheet\" href=\"uPlot.min.css\">\n"
+          "</head>\n<body>\n<h1>levsim report</h1>\n<p>Vehicle <b>", f);
     html_text(f, j->veh.name);
     fputs(j->have_log ? "</b> on the log <b>" : "</b> on cycle <b>", f);
     html_text(f, j->cyc.name);
@@ -381,6 +566,20 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
 
     fputs("<h2 id=\"summary\">Summary</h2>\n", f);
     summary_table(f, j);
+    fputs("<h2 id=\"interactive\">Interactive time series</h2>\n<p>The run's "
+          "series over time, linked: hover for every value at that time; drag "
+          "to zoom, the mouse wheel zooms about the cursor, shift and the wheel "
+          "pan, a double click shows it all again. <span "
+          "id=\"levsim-decimation\"></span> The data are in <a "
+          "href=\"series.js\">series.js</a>; the page needs no network (uPlot "
+          "1.6.32, MIT: <a href=\"uPlot.LICENSE.txt\">licence</a>).</p>\n"
+          "<div id=\"levsim-interactive\"></div>\n"
+          "<pre id=\"levsim-extents\" hidden></pre>\n"
+          "<pre id=\"levsim-errors\" hidden></pre>\n"
+          "<script src=\"uPlot.iife.min.js\"></script>\n"
+          "<script src=\"series.js\"></script>\n"
+          "<script src=\"levsim_report.js\"></script>\n", f);
+
     if (j->have_log) {
         fputs("<h2 id=\"log\">Road-test log</h2>\n", f);
         log_table(f, j);
@@ -449,6 +648,9 @@ static int write_index(const char *path, const plot_job *j, const fig_result *fi
     if (j->have_log)
         fputs("<li><a href=\"log_cycle.csv\">log_cycle.csv</a>: the cycle the "
               "vehicle ran, the log's filtered speed (time_s, speed_kmh)</li>\n", f);
+    fputs("<li><a href=\"series.js\">series.js</a>, <code>levsim_report.js</code>, "
+          "<code>uPlot.iife.min.js</code>, <code>uPlot.min.css</code>: the "
+          "interactive plots (uPlot's <a href=\"uPlot.LICENSE.txt\">licence</a>)</li>\n", f);
     fputs("<li><code>data/KIND.csv</code>: the series each figure draws "
           "(series,x,y,z; docs/plots.md)</li>\n</ul>\n", f);
     if (!j->have_log)
@@ -648,6 +850,9 @@ int cmd_report(int argc, char **argv)
                    cli_write_cycle_csv(path, job.log_res.q[LEV_LOG_TIME],
                                        job.cyc.speed_mps, NULL, "grade_rad",
                                        job.cyc.n);
+        bad |= join(path, sizeof path, dir, "series.js") ||
+               write_series_js(path, &job, !no_range);
+        bad |= write_assets(dir);
         bad |= join(path, sizeof path, dir, "index.html") ||
                write_index(path, &job, figs, nfigs, formats, nformats, plot_args,
                            !no_range);
