@@ -162,6 +162,7 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
         row.soc_start = st.soc;
         size_t i;
         for (i = rep ? 1 : 0; i < c->n; i++) {
+            double soc_before = st.soc;
             double grade = c->grade_rad ? c->grade_rad[i] : v->grade_rad;
             double amb = c->ambient_C ? c->ambient_C[i] : v->ambient_C;
             int rc = lev_step_advance_env(m, &st, c->speed_mps[i], grade, amb,
@@ -179,12 +180,23 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
             if (rep == 0 && i == 0)
                 continue; /* the initial point: no time passes */
 
+            /* the step that reaches the floor counts up to the floor: the
+             * share f of it that the SOC above the floor pays for (the
+             * test ends on the floor, not a step below it) */
+            double f = 1.0;
+            if (rc == LEV_E_DEPLETED && soc_before > v->soc_min &&
+                soc_before > st.soc) {
+                f = (soc_before - v->soc_min) / (soc_before - st.soc);
+                st.soc = v->soc_min;
+            }
             double pc = step.ocv_V * step.current_A;
-            row.distance_m += step.distance_m;
-            row.charge_Ah += step.current_A * dt / 3600.0;
-            row.battery_Wh += step.p_battery_W * dt / 3600.0;
-            row.internal_Wh += pc * dt / 3600.0;
-            res->climate_Wh += step.p_climate_W * dt / 3600.0;
+            row.distance_m += f * step.distance_m;
+            row.charge_Ah += f * step.current_A * dt / 3600.0;
+            row.battery_Wh += f * step.p_battery_W * dt / 3600.0;
+            row.internal_Wh += f * pc * dt / 3600.0;
+            res->climate_Wh += f * step.p_climate_W * dt / 3600.0;
+            if (f < 1.0)
+                step.time_s -= (1.0 - f) * dt;
             res->steps_temp_outside += (step.flags & LEV_F_TEMP_OUTSIDE) != 0;
 
             int outside = (step.flags & LEV_F_TRACE_MISS) &&
@@ -253,7 +265,7 @@ int lev_range_test(const lev_model *m, const lev_cycle *c,
     res->battery_Wh_per_km = dist >= LEV_MIN_DISTANCE_M ? e_batt / (dist / 1000.0) : 0.0;
     /* recharge back to the starting SOC at constant current */
     res->recharge_current_A = i_ch;
-    double soc_from = st.soc; /* the last step may pass the floor a little */
+    double soc_from = st.soc; /* on the floor when the test ran down to it */
     double dsoc = o->soc0 - soc_from;
     res->recharge_time_h = dsoc > 0.0 ? v->capacity_Ah * dsoc / i_ch : 0.0;
     if (v->thermal)

@@ -66,7 +66,19 @@ static void range_to_the_floor(void)
      * the SOC floor; the 6 s its motor misses on a full battery repeat and
      * do not stop it */
     CHECK_INT(r.stop_reason, LEV_STOP_FLOOR);
-    CHECK(r.soc_end <= 0.0 && r.soc_end > -0.001);
+    /* it ends on the floor, not a step below it: the last step counts the
+     * share of it the SOC above the floor pays for (its distance too,
+     * less than one step's) */
+    CHECK(r.soc_end == v.soc_min);
+    CHECK(rows[r.rows - 1].soc_end == v.soc_min && !rows[r.rows - 1].complete);
+    {
+        lev_range_cycle last = rows[r.rows - 1];
+        double per_s = last.distance_m > 0.0 ? last.distance_m : 0.0;
+        CHECK(per_s > 0.0);
+        /* the stop time lies inside the last step, not on its end */
+        double frac = r.stop_time_s - floor(r.stop_time_s);
+        CHECK_(frac > 0.0 && frac < 1.0, "stop at %.6f s", r.stop_time_s);
+    }
     CHECK_NEAR(r.outside_first_cycle_s, 6.0, 0.0);
     CHECK_NEAR(r.range_km, sum_rows_km(&r), 1e-9);
     /* the thesis's order of magnitude: about 100 km */
