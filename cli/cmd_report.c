@@ -760,6 +760,12 @@ int cmd_report(int argc, char **argv)
     }
 
     int rc = plot_job_load(&job, "report", 1);
+    /* the cycle the report ran, when it was its default: levsim plot's
+     * default differs for some figures (range: WMTC part 1 reduced) */
+    if (!rc && !job.cycle && !job.log_path) {
+        shell_word(plot_args, sizeof plot_args, &alen, "--cycle");
+        shell_word(plot_args, sizeof plot_args, &alen, job.cyc.name);
+    }
     if (!rc)
         rc = plot_job_run(&job, "report");
     if (!rc && !no_range)

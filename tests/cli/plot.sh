@@ -143,8 +143,12 @@ for f in steps.csv summary.json summary.txt range.csv index.html; do
   check "report $f" test -s "$D/$f"
 done
 check "report: no temporary files" test -z "$(find "$TMP/report" -name '*.tmp')"
+# the redraw commands name the cycle the report ran (its default, ECE15;
+# levsim plot range's own default is another)
+check "report: the range figure's redraw command names the report's cycle" \
+  grep -q 'Redraw: <code>levsim plot range --cycle ECE15</code>' "$D/index.html"
 check "index.html has the summary table" grep -q "battery consumption" "$D/index.html"
-check "index.html gives the redraw command" grep -q "<code>levsim plot speed</code>" "$D/index.html"
+check "index.html gives the redraw command" grep -q "<code>levsim plot speed --cycle ECE15</code>" "$D/index.html"
 check "report data = plot data" cmp -s "$D/data/speed.csv" "$TMP/speed.csv"
 check "report steps = run steps" cmp -s "$D/steps.csv" "$S"
 # a fixed-ratio vehicle: the report leaves the CVT map out and says why
