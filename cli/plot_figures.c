@@ -453,7 +453,11 @@ static void draw_cvt_map(plot_ctx *c, const plot_input *in)
         }
     }
     /* bands centred on the admissible ratios (the ratio the model uses after
-     * snapping), isolines at the ratios themselves */
+     * snapping), and isolines of the unsnapped map where the snapped ratio
+     * changes: the boundaries between admissible ratios, half-way between
+     * them.  (Isolines at the ratios themselves put the end ones on the
+     * map's clamped plateaus, where they are staircases along the
+     * plateau's edge, not lines.) */
     int nr = v->ratio_count > 1 ? v->ratio_count : 2;
     if (nr > 30)
         nr = 30;
@@ -461,10 +465,11 @@ static void draw_cvt_map(plot_ctx *c, const plot_input *in)
     double edges[32], iso[32];
     for (int k = 0; k <= nr; k++)
         edges[k] = v->ratio_min + (k - 0.5) * stepr;
-    for (int k = 0; k < nr; k++)
-        iso[k] = v->ratio_min + k * stepr;
-    iso[0] += 1e-3 * stepr;      /* the map's clamped plateaus sit exactly  */
-    iso[nr - 1] -= 1e-3 * stepr; /* on the end ratios: contour just inside  */
+    int niso = nr - 1;
+    for (int k = 0; k < niso; k++) {
+        iso[k] = v->ratio_min + (k + 0.5) * stepr;
+        plot_data_row(c, "isoline_ratio", iso[k], NAN, NAN);
+    }
     for (size_t i = 0; i < n; i++) {
         px[i] = in->steps[i].omega_fd_radps;
         py[i] = in->steps[i].p_wheel_W / 1000.0;
@@ -475,7 +480,7 @@ static void draw_cvt_map(plot_ctx *c, const plot_input *in)
     plot_panel(c, 0, x0, x1, y0, y1, "final-drive speed ω#dfd#u [rad/s]",
                "resistant power P#dr#u [kW]", 0);
     plot_shades(c, z, NX, NY, x0, x1, y0, y1, edges, nr + 1);
-    plot_contours(c, z, NX, NY, x0, x1, y0, y1, iso, nr, 3);
+    plot_contours(c, z, NX, NY, x0, x1, y0, y1, iso, niso, 3);
     plot_points(c, PLOT_S_A, PLOT_M_RING, "p_wheel_kW", "working points of the run",
                 px, py, n);
     plot_colorbar(c, "τ#dg#u", edges, nr + 1, "%.2f", 1);
@@ -773,7 +778,7 @@ static const plot_kind KINDS[] = {
      "figures 3.4, 3.11, 5.3", PLOT_SRC_RUN, 1200, 800, check_run, draw_efficiency},
     {"cvt", "gearbox (CVT) ratio and motor speed over time",
      "figures 3.5, 3.12", PLOT_SRC_RUN, 1200, 900, check_run, draw_cvt},
-    {"cvt-map", "the CVT map as a contour with the admissible-ratio isolines, and the working points",
+    {"cvt-map", "the CVT map as a contour with the boundaries between admissible ratios, and the working points",
      "figures 2.6, 2.7", PLOT_SRC_RUN, 1200, 800, check_cvt_map, draw_cvt_map},
     {"power", "motor mechanical vs electrical power; motor electrical vs battery power",
      "figures 3.6, 3.13", PLOT_SRC_RUN, 1200, 900, check_run, draw_power},

@@ -143,6 +143,11 @@ for f in steps.csv summary.json summary.txt range.csv index.html; do
   check "report $f" test -s "$D/$f"
 done
 check "report: no temporary files" test -z "$(find "$TMP/report" -name '*.tmp')"
+# the CVT map's isolines are the boundaries between admissible ratios (half-
+# way between them), never the end ratios on the map's clamped plateaus
+check "cvt-map: isolines between the admissible ratios, none on the end ratios 2.00 and 4.50" \
+  awk -F, '$1 == "isoline_ratio" { n++; if (!($2 > 2.0 + 1e-6 && $2 < 4.5 - 1e-6)) bad++ }
+           END { exit !(n >= 2 && bad == 0) }' "$D/data/cvt-map.csv"
 # the redraw commands name the cycle the report ran (its default, ECE15;
 # levsim plot range's own default is another)
 check "report: the range figure's redraw command names the report's cycle" \
