@@ -34,6 +34,15 @@ static const char CYCLE_HELP[] =
     "  --out FILE           (synth) the cycle, as a time_s,speed_kmh CSV\n"
     "  --duration-s T       (synth) target duration; default the trips' median\n"
     "  --distance-km D      (synth) target distance instead\n"
+    "  --target KEY=VALUE   (synth) a target of its own for one statistic, in\n"
+    "                       the units printed (repeatable): max_speed_kmh,\n"
+    "                       mean_speed_kmh, max_accel_mps2, mean_accel_mps2,\n"
+    "                       max_decel_mps2, mean_decel_mps2 (< 0), distance_km,\n"
+    "                       duration_s, idle_pct, rpa_mps2, pke_mps2; the others\n"
+    "                       stay at the trips' median\n"
+    "  --thesis-targets     (synth) the thesis's (section 5.1, table 5.1): max\n"
+    "                       51 and mean 21 km/h, 1192 s, 11 % idle, the\n"
+    "                       accelerations at the trips' median\n"
     "  --seed N             (synth) random seed; default 1 (same seed, same cycle)\n"
     "  --shape thesis|none  (synth) thesis: lower speeds first, the most dynamic\n"
     "                       micro-trips in the middle, higher speeds at the end\n"
@@ -305,6 +314,41 @@ static int synth(char **names, int nnames, const lev_synth_options *o,
     return rc;
 }
 
+/* --target KEY=VALUE: the statistics of lev_synth_options.set_target in
+ * the units the report prints */
+static const struct {
+    const char *key;
+    int q;
+    double to_si;
+} TARGET_KEYS[] = {
+    {"max_speed_kmh", LEV_SYN_VMAX, 1.0 / 3.6},  {"mean_speed_kmh", LEV_SYN_VMEAN, 1.0 / 3.6},
+    {"max_accel_mps2", LEV_SYN_AMAX, 1.0},       {"mean_accel_mps2", LEV_SYN_AMEAN, 1.0},
+    {"max_decel_mps2", LEV_SYN_DMAX, 1.0},       {"mean_decel_mps2", LEV_SYN_DMEAN, 1.0},
+    {"distance_km", LEV_SYN_DIST, 1000.0},       {"duration_s", LEV_SYN_DUR, 1.0},
+    {"idle_pct", LEV_SYN_IDLE, 0.01},            {"rpa_mps2", LEV_SYN_RPA, 1.0},
+    {"pke_mps2", LEV_SYN_PKE, 1.0}};
+
+static int set_target(double *set, const char *spec)
+{
+    const char *eq = strchr(spec, '=');
+    size_t klen = eq ? (size_t)(eq - spec) : 0;
+    for (size_t k = 0; eq && k < sizeof TARGET_KEYS / sizeof *TARGET_KEYS; k++) {
+        if (strlen(TARGET_KEYS[k].key) != klen || strncmp(spec, TARGET_KEYS[k].key, klen))
+            continue;
+        double x;
+        if (cli_parse_double("cycle synth", "--target", eq + 1, &x))
+            return -1;
+        set[TARGET_KEYS[k].q] = x * TARGET_KEYS[k].to_si;
+        return 0;
+    }
+    fprintf(stderr, "levsim cycle synth: --target: '%s' is not KEY=VALUE with KEY one "
+                    "of", spec);
+    for (size_t k = 0; k < sizeof TARGET_KEYS / sizeof *TARGET_KEYS; k++)
+        fprintf(stderr, "%s %s", k ? "," : "", TARGET_KEYS[k].key);
+    fputc('\n', stderr);
+    return -1;
+}
+
 int cmd_cycle(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
@@ -327,6 +371,9 @@ int cmd_cycle(int argc, char **argv)
     int nnames = 0;
     if (!names)
         return EXIT_INPUT;
+    double targets[LEV_SYN_COUNT];
+    for (int q = 0; q < LEV_SYN_COUNT; q++)
+        targets[q] = NAN;
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i];
         const char *val = i + 1 < argc ? argv[i + 1] : NULL;
@@ -337,6 +384,15 @@ int cmd_cycle(int argc, char **argv)
             return EXIT_OK_;
         } else if (strncmp(a, "--", 2) != 0) {
             names[nnames++] = argv[i];
+            continue;
+        } else if (!strcmp(a, "--thesis-targets")) {
+            /* section 5.1, table 5.1: speeds, duration and idle time raised
+             * to the proposed cycle's, the accelerations left at the trips'
+             * median */
+            targets[LEV_SYN_VMAX] = 51.0 / 3.6;
+            targets[LEV_SYN_VMEAN] = 21.0 / 3.6;
+            targets[LEV_SYN_DUR] = 1192.0;
+            targets[LEV_SYN_IDLE] = 0.11;
             continue;
         } else if (!val) {
             fprintf(stderr, "levsim cycle: missing value for option %s\n", a);
@@ -359,6 +415,8 @@ int cmd_cycle(int argc, char **argv)
             bad = cli_parse_double("cycle", a, val, &duration);
         } else if (!strcmp(a, "--distance-km")) {
             bad = cli_parse_double("cycle", a, val, &distance_km);
+        } else if (!strcmp(a, "--target")) {
+            bad = set_target(targets, val);
         } else if (!strcmp(a, "--seed")) {
             bad = cli_parse_double("cycle", a, val, &seed);
             if (!bad && !(seed >= 0 && seed <= 1e15 && seed == floor(seed))) {
@@ -391,6 +449,7 @@ int cmd_cycle(int argc, char **argv)
         o.duration_s = duration;
         o.distance_m = distance_km * 1000.0;
         o.seed = (unsigned long long)seed;
+        memcpy(o.set_target, targets, sizeof targets);
         if (!strcmp(shape, "thesis")) {
             o.shape = LEV_SHAPE_THESIS;
             rc = synth(names, nnames, &o, dt, out);

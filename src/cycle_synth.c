@@ -58,6 +58,8 @@ void lev_synth_options_default(lev_synth_options *o)
     o->seed = 1;
     o->candidates = 400;
     o->improve_steps = 2000;
+    for (int q = 0; q < LEV_SYN_COUNT; q++)
+        o->set_target[q] = NAN;
 }
 
 /* splitmix64: a small, well-mixed generator; the whole run depends only
@@ -317,9 +319,32 @@ int lev_cycle_synthesize(const lev_cycle *trips, size_t ntrips,
                                       : 0.5 * (col[ntrips / 2 - 1] + col[ntrips / 2]);
         }
     }
-    sy.want_m = o->distance_m;
-    sy.want_s = o->distance_m > 0.0 ? 0.0
-                : o->duration_s > 0.0 ? o->duration_s : sy.target[LEV_SYN_DUR];
+    /* the statistics given a target of their own */
+    for (int q = 0; q < LEV_SYN_COUNT; q++) {
+        double x = o->set_target[q];
+        if (isnan(x))
+            continue;
+        int decel = q == LEV_SYN_DMAX || q == LEV_SYN_DMEAN;
+        if (!isfinite(x) || (decel ? !(x < 0.0) : !(x > 0.0)) ||
+            (q == LEV_SYN_IDLE && !(x < 1.0)) || ((q == LEV_SYN_DIST || q == LEV_SYN_DUR) &&
+                                                  (o->distance_m > 0.0 || o->duration_s > 0.0))) {
+            st = lev_fail(err, LEV_E_INVALID, "", 0, "target",
+                          "target %s %g %s is not one a cycle can have (%s)", NAMES[q],
+                          x * SCALE[q], UNITS[q],
+                          q == LEV_SYN_DIST || q == LEV_SYN_DUR
+                              ? "> 0, and not with a distance or duration asked besides"
+                          : decel ? "a deceleration is < 0"
+                          : q == LEV_SYN_IDLE ? "from above 0 to below 100 %" : "> 0");
+            goto done;
+        }
+        sy.target[q] = x;
+    }
+    double set_m = isnan(o->set_target[LEV_SYN_DIST]) ? 0.0 : o->set_target[LEV_SYN_DIST];
+    double set_s = isnan(o->set_target[LEV_SYN_DUR]) ? 0.0 : o->set_target[LEV_SYN_DUR];
+    sy.want_m = o->distance_m > 0.0 ? o->distance_m : set_m;
+    sy.want_s = sy.want_m > 0.0 ? 0.0
+                : o->duration_s > 0.0 ? o->duration_s
+                : set_s > 0.0 ? set_s : sy.target[LEV_SYN_DUR];
     /* a length asked for is the target the report shows (it was the
      * trips' median whatever was asked) */
     if (sy.want_m > 0.0)

@@ -30,6 +30,13 @@ typedef enum lev_synth_shape {
                              middle, the highest speeds at the end         */
 } lev_synth_shape;
 
+/* The statistics compared, their order in the report arrays. */
+enum {
+    LEV_SYN_VMAX, LEV_SYN_VMEAN, LEV_SYN_AMAX, LEV_SYN_AMEAN, LEV_SYN_DMAX,
+    LEV_SYN_DMEAN, LEV_SYN_DIST, LEV_SYN_DUR, LEV_SYN_IDLE, LEV_SYN_RPA,
+    LEV_SYN_PKE, LEV_SYN_COUNT
+};
+
 typedef struct lev_synth_options {
     lev_stats_options stats;    /* stop speed and acceleration threshold   */
     double duration_s;          /* target duration; 0: the target's        */
@@ -40,16 +47,16 @@ typedef struct lev_synth_options {
     int improve_steps;          /* swap attempts on the best (default 2000) */
     /* target statistics; NULL: the median of the input trips */
     const lev_cycle_stats *target;
+    /* a target of its own for any statistic, by its index (LEV_SYN_VMAX
+     * ...; SI: m/s, m/s2 (decelerations negative), m, s, idle as a
+     * fraction); NAN (the default): the target's.  The thesis (section
+     * 5.1) raised the speeds, distance and duration above the trips'
+     * median and kept their accelerations. */
+    double set_target[LEV_SYN_COUNT];
 } lev_synth_options;
 
 void lev_synth_options_default(lev_synth_options *o);
 
-/* The statistics compared, their order in the report arrays. */
-enum {
-    LEV_SYN_VMAX, LEV_SYN_VMEAN, LEV_SYN_AMAX, LEV_SYN_AMEAN, LEV_SYN_DMAX,
-    LEV_SYN_DMEAN, LEV_SYN_DIST, LEV_SYN_DUR, LEV_SYN_IDLE, LEV_SYN_RPA,
-    LEV_SYN_PKE, LEV_SYN_COUNT
-};
 
 typedef struct lev_synth_report {
     size_t trips, microtrips_pool;  /* inputs                                */

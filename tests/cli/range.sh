@@ -39,6 +39,20 @@ check "--duration-s 1192 is the duration target shown" grep -Eq '^duration +s +1
 "$LEVSIM" cycle synth ECE15x4_UDC UDDS --distance-km 9 --out "$TMP/sk.csv" > "$TMP/sk.txt" 2>&1
 check "--distance-km 9 is the distance target shown" grep -Eq '^distance +km +9 ' "$TMP/sk.txt"
 check "synth csv" test "$(head -2 "$TMP/s.csv" | tail -1)" = "time_s,speed_kmh"
+# the thesis's targets (section 5.1): raised speeds, duration and idle time;
+# the accelerations at the median; and one statistic's own target
+"$LEVSIM" cycle synth ECE15x4_UDC WMTC_PART1 ARTEMIS_URBAN UDDS --thesis-targets \
+  --out "$TMP/st.csv" > "$TMP/st.txt" 2>&1
+"$LEVSIM" cycle synth ECE15x4_UDC WMTC_PART1 ARTEMIS_URBAN UDDS --out "$TMP/sm.csv" > "$TMP/sm.txt" 2>&1
+check "--thesis-targets: max 51, mean 21 km/h, 1192 s, 11 % idle" sh -c \
+  "grep -Eq '^max speed +km/h +51 ' '$TMP/st.txt' && grep -Eq '^mean speed +km/h +21 ' '$TMP/st.txt' &&
+   grep -Eq '^duration +s +1192 ' '$TMP/st.txt' && grep -Eq '^idle time +% +11 ' '$TMP/st.txt'"
+check "--thesis-targets: the accelerations stay at the median" \
+  test "$(grep '^mean acceleration' "$TMP/st.txt" | awk '{print $4}')" = "$(grep '^mean acceleration' "$TMP/sm.txt" | awk '{print $4}')"
+"$LEVSIM" cycle synth ECE15x4_UDC UDDS --target mean_speed_kmh=30 > "$TMP/sv.txt" 2>&1
+check "--target mean_speed_kmh=30 is the target shown" grep -Eq '^mean speed +km/h +30 ' "$TMP/sv.txt"
+expect 1 "is not KEY=VALUE" -- "$LEVSIM" cycle synth UDDS --target speed=3
+expect 2 "a deceleration is < 0" -- "$LEVSIM" cycle synth UDDS ECE15 --target max_decel_mps2=2
 
 expect 0 "max speed" -- "$LEVSIM" cycle stats ECE15
 expect 0 "median" -- "$LEVSIM" cycle stats ECE15 EUDC WMTC_PART1_REDUCED
