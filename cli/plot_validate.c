@@ -250,6 +250,9 @@ void plot_draw_sensitivity(plot_ctx *c, const plot_input *in)
     plot_extent_add(&e, y, n * nk);
     double x0 = t[0], x1 = t[n - 1], y0, y1;
     plot_extent_range(&e, &y0, &y1, 0.0, 100.0);
+    /* the top quarter of every panel kept free for its note: the curves
+     * stay below it (the note box sat on the regression line) */
+    y1 = y0 + (y1 - y0) / 0.75;
     plot_nice_range(&x0, &x1);
 
     char title[400], label[160], note[600], series[64];
@@ -264,11 +267,15 @@ void plot_draw_sensitivity(plot_ctx *c, const plot_input *in)
                                                    PLOT_S_D};
     for (int ia = 0; ia < g->na; ia++) {
         plot_panel(c, ia, x0, x1, y0, y1, "time [s]", "SOC [%]", 1);
-        /* the legend once, over the top panel: every panel has the same */
-        plot_line(c, PLOT_S_REF, ia ? NULL : "soc_meas_pct", ia ? NULL : "measured",
+        /* the legend once, every panel having the same lines: the
+         * measured SOC and its regression over the top panel, the grid's
+         * lines over the second (on one row above one panel they were
+         * shrunk to fit) */
+        int leg_meas = ia == 0, leg_grid = g->na > 1 ? ia == 1 : ia == 0;
+        plot_line(c, PLOT_S_REF, ia ? NULL : "soc_meas_pct", leg_meas ? "measured" : NULL,
                   t, sm, n);
         plot_line(c, PLOT_S_ENVELOPE2, ia ? NULL : "soc_reg_pct",
-                  ia ? NULL : "measured, regression", t, sr, n);
+                  leg_meas ? "measured, regression" : NULL, t, sr, n);
         int len = 0;
         param_label(g->key_a, g->a[ia], label, sizeof label);
         len = snprintf(note, sizeof note, "%s: final error", label);
@@ -279,7 +286,7 @@ void plot_draw_sensitivity(plot_ctx *c, const plot_input *in)
                 param_label(g->key_b, g->b[ib], label, sizeof label);
             else
                 snprintf(label, sizeof label, "simulated");
-            plot_line(c, STYLE[ib], series, ia ? NULL : label, t, y + k * n, n);
+            plot_line(c, STYLE[ib], series, leg_grid ? label : NULL, t, y + k * n, n);
             if (len > 0 && (size_t)len < sizeof note)
                 len += snprintf(note + len, sizeof note - (size_t)len, "%s %+.2f",
                                 ib ? "," : "", g->final_error[k] * 100.0);

@@ -58,6 +58,11 @@ expect 0 "wrote $TMP/sens.png (png, 1200 x 1400 px)" -- \
   "$LEVSIM" plot sensitivity --vehicle twizy --log "$T3" --out "$TMP/sens.png" --data "$TMP/sens.csv"
 check "sensitivity.png is a PNG of 1200x1400" png_ok "$TMP/sens.png" 1200x1400
 check "16 combinations drawn" test "$(rows grid "$TMP/sens.csv")" -eq 16
+# every curve below the top quarter of its panel, where the note sits
+check "sensitivity: the curves leave the top quarter of each panel to its note" \
+  awk -F, '$1 == "axis_y" { lo = $3; hi = $4; next }
+           $1 ~ /^soc_/ && $3 != "" { if ($3 > lo + 0.76 * (hi - lo)) bad++ ; n++ }
+           END { exit !(n > 1000 && bad == 0 && hi > lo) }' "$TMP/sens.csv"
 
 for s in $(seq 0 15); do
   check "combination $s: 961 samples" test "$(rows soc_sim_pct_$s "$TMP/sens.csv")" -eq 961
