@@ -534,6 +534,9 @@ static LEV_ALWAYS_INLINE int chain_impl(const lev_model *m, const lev_state *s,
     double t_avail = 0.0;
     if (w_m <= p->motor_max_speed_radps) {
         t_avail = eval1(&m->ax_peak, &p->motor_peak_torque, w_m, &outside);
+        /* the stated peak power holds between the table's nodes too */
+        if (p->motor_power_capped && w_m * t_avail > p->motor_peak_power_W)
+            t_avail = p->motor_peak_power_W / w_m;
         if (s->derated)
             t_avail *= m->derate_factor;
     }

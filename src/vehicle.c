@@ -361,6 +361,7 @@ static void preset_twizy(lev_vehicle *v)
     /* the step's mean speed: exact kinetic energy (the thesis's end speed
      * stays for its own presets only) */
     v->speed_point = LEV_SPEED_MID;
+    v->motor_power_capped = 1; /* the motor's stated peak power holds */
     v->mass_kg = 474.0 + 75.0;
     v->driving_axle_share = 0.55;
     v->rolling_coef = 0.010;
@@ -430,6 +431,7 @@ static void preset_changchun(lev_vehicle *v)
     v->frontal_area_m2 = 2.3;
     v->drag_coef = 2.0 * v->road_C_Ns2pm2 / (v->air_density_kgpm3 * 2.3);
     v->speed_point = LEV_SPEED_MID;
+    v->motor_power_capped = 1;
     v->rolling_radius_m = (225.0 * 0.55 + 25.4 * 17.0 / 2.0) * 0.97 / 1000.0;
     v->max_speed_mps = 160.0 / 3.6;
     v->final_drive_ratio = 9.0;
@@ -850,6 +852,8 @@ int lev_vehicle_check(const lev_vehicle *v, const char *file, lev_error *err)
     if (!(isfinite(v->aux_driving_W) && v->aux_driving_W >= 0.0 &&
           v->aux_driving_W < 1e6))
         bad(&c, "aux.driving_W", "must be from 0 to 1 MW, is %g", v->aux_driving_W);
+    if (v->motor_power_capped != 0 && v->motor_power_capped != 1)
+        bad(&c, "motor.cap_peak_power", "must be 0 or 1, is %g", v->motor_power_capped);
     if (v->aux_logged_adds != 0 && v->aux_logged_adds != 1)
         bad(&c, "aux.logged_adds", "must be 0 or 1, is %g", v->aux_logged_adds);
 

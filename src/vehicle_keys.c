@@ -129,6 +129,8 @@ const key_spec vt_keys[K_COUNT] = {
     [K_M_DERATE] = {S_MOTOR, T_STR, A_DERATE, C_NONE, 0, "derate", 0, ANY},
     [K_M_DERATE_AFTER] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "derate_after_s",
                           OFF(derate_after_s), GT0},
+    [K_M_CAP] = {S_MOTOR, T_INT, A_INT, C_NONE, 0, "cap_peak_power",
+                 OFF(motor_power_capped), 0.0, 1.0, R_LO | R_HI},
     [K_M_DERATE_REC] = {S_MOTOR, T_NUM, A_FIELD, C_NONE, 0, "derate_recovery",
                         OFF(derate_recovery), GE0},
 

@@ -413,6 +413,8 @@ size_t lev_vehicle_format(const lev_vehicle *v, char *buf, size_t size)
               v->motor_peak_torque.n);
     put_array(&w, "torque_peak_Nm", v->motor_peak_torque.y,
               v->motor_peak_torque.n);
+    vt_put(&w, "cap_peak_power = %d  # 1: torque at most peak_power_W / speed "
+               "between the table's nodes\n", v->motor_power_capped);
     put_array(&w, "eff_torque_Nm", v->motor_eff.x, v->motor_eff.nx);
     put_array(&w, "eff_speed_radps", v->motor_eff.y, v->motor_eff.ny);
     put_map(&w, "eff", &v->motor_eff, "eff_torque_Nm", "eff_speed_radps");

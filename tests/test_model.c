@@ -844,8 +844,56 @@ static void air_density_and_dc_aux(void)
     CHECK_NEAR(a.loss_inverter_W, 0.0, 0.0);
 }
 
+/* The motor's stated peak power is an envelope: with motor.cap_peak_power
+ * (every preset but the thesis's) no step's mechanical power exceeds it
+ * (the rated power while derated), where the peak-torque table, linear
+ * between its nodes, would give more; the thesis quadricycle keeps its
+ * table as interpolated (12 007.47 W on US06). */
+static void peak_power_envelope(void)
+{
+    static lev_vehicle v;
+    lev_model *m = malloc(sizeof *m);
+    lev_cycle c = {0};
+    lev_error err;
+    CHECK(lev_cycle_builtin("US06", 1.0, &c, &err) == LEV_OK);
+    lev_step *st = calloc(c.n, sizeof *st);
+    for (int k = 0; k < 3; k++) {
+        if (k == 2) {
+            lev_vehicle_default(&v);
+            v.motor_power_capped = 1;
+        } else {
+            lev_vehicle_preset(k ? "quadricycle" : "twizy", &v, &err);
+        }
+        CHECK(lev_model_init(m, &v, &err) == LEV_OK);
+        lev_summary sum;
+        lev_run_options o;
+        lev_run_options_default(&o);
+        o.stop_on_depletion = 0;
+        lev_run(m, &c, &o, st, &sum, &err);
+        double worst = 0.0;
+        for (size_t i = 0; i < sum.steps; i++) {
+            double lim = (st[i].flags & LEV_F_DERATED) ? v.motor_rated_power_W
+                                                       : v.motor_peak_power_W;
+            double over = st[i].p_motor_mech_W - lim;
+            worst = over > worst ? over : worst;
+        }
+        if (k == 1) /* the thesis's table as interpolated */
+            CHECK_(sum.p_motor_mech_peak_W > v.motor_peak_power_W + 1.0,
+                   "thesis quadricycle: %.2f W", sum.p_motor_mech_peak_W);
+        else
+            CHECK_(worst <= 1e-9 * v.motor_peak_power_W &&
+                       sum.p_motor_mech_peak_W > 0.99 * v.motor_peak_power_W,
+                   "%s: %.6f W over the envelope, peak %.2f W", v.name, worst,
+                   sum.p_motor_mech_peak_W);
+    }
+    free(st);
+    free(m);
+    lev_cycle_free(&c);
+}
+
 int main(void)
 {
+    peak_power_envelope();
     constant_speed_flat();
     constant_speed_grade();
     constant_acceleration();
