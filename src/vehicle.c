@@ -26,6 +26,7 @@
 #define LOSS_P0_W 12.0
 #define LOSS_KP 0.055
 #define EFF_FLOOR 0.30 /* lowest value of table 3.2, used near zero load */
+#define EFF_CEIL 0.90  /* highest value of table 3.2 (the thesis's motor) */
 #define REF_PEAK_POWER_W 12000.0
 
 /* ---- default lead-acid shapes (docs/model.md, "Battery") ------------
@@ -322,6 +323,11 @@ int lev_vehicle_default_abi(lev_vehicle *v, lev_abi caller)
     lev_build_cvt_map(v);
     lev_build_motor_curve(v);
     lev_build_motor_eff_map(v);
+    /* the thesis's motor: its efficiency within table 3.2's 0.3 .. 0.9
+     * (the loss model puts a few cells at up to 0.909) */
+    for (int k = 0; k < v->motor_eff.nx * v->motor_eff.ny; k++)
+        if (v->motor_eff.z[k] > EFF_CEIL)
+            v->motor_eff.z[k] = EFF_CEIL;
     lev_build_battery_tables(v, 6, 12.0, 0.0045); /* table 2.1 */
 
     /* temperature: off, as in the thesis; the values below act with

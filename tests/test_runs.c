@@ -137,7 +137,7 @@ static void thesis_ece_observations(void)
         hi = fmax(hi, v.motor_eff.z[i]);
     }
     CHECK_NEAR(lo, 0.30, 1e-12);
-    CHECK(hi > 0.89 && hi < 0.91);
+    CHECK_NEAR(hi, 0.90, 1e-12); /* at most table 3.2's 0.9, and reaching it */
     free(st);
     lev_cycle_free(&c);
 }
@@ -155,9 +155,11 @@ typedef struct {
 static void golden_summaries(void)
 {
     static const golden G[] = {
-        {"ECE15", 1014.58333333, 90.2088289236, 0.00943061525462, 1.32028613565, 0.0},
-        {"WMTC_PART1_REDUCED", 3915.85143293, 94.7260200068, 0.038902039127,
-         5.44628547779, 6.0},
+        /* (the efficiency map within table 3.2's 0.9 since 2026-12-18:
+         * +0.010 % and +0.005 % Wh/km) */
+        {"ECE15", 1014.58333333, 90.2179704276, 0.00943157909118, 1.32042107276, 0.0},
+        {"WMTC_PART1_REDUCED", 3915.85143293, 94.7311484832, 0.0389041377892,
+         5.44657929049, 6.0},
     };
     for (size_t k = 0; k < sizeof G / sizeof *G; k++) {
         lev_cycle c = {0};
