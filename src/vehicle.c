@@ -322,6 +322,9 @@ int lev_vehicle_default_abi(lev_vehicle *v, lev_abi caller)
 
     lev_build_cvt_map(v);
     lev_build_motor_curve(v);
+    /* table 3.2's 12 kW peak holds between the curve's nodes too (their
+     * linear interpolation of the constant-power part reached 12 007.9 W) */
+    v->motor_power_capped = 1;
     lev_build_motor_eff_map(v);
     /* the thesis's motor: its efficiency within table 3.2's 0.3 .. 0.9
      * (the loss model puts a few cells at up to 0.909) */
@@ -367,7 +370,6 @@ static void preset_twizy(lev_vehicle *v)
     /* the step's mean speed: exact kinetic energy (the thesis's end speed
      * stays for its own presets only) */
     v->speed_point = LEV_SPEED_MID;
-    v->motor_power_capped = 1; /* the motor's stated peak power holds */
     v->mass_kg = 474.0 + 75.0;
     v->driving_axle_share = 0.55;
     v->rolling_coef = 0.010;
@@ -437,7 +439,6 @@ static void preset_changchun(lev_vehicle *v)
     v->frontal_area_m2 = 2.3;
     v->drag_coef = 2.0 * v->road_C_Ns2pm2 / (v->air_density_kgpm3 * 2.3);
     v->speed_point = LEV_SPEED_MID;
-    v->motor_power_capped = 1;
     v->rolling_radius_m = (225.0 * 0.55 + 25.4 * 17.0 / 2.0) * 0.97 / 1000.0;
     v->max_speed_mps = 160.0 / 3.6;
     v->final_drive_ratio = 9.0;

@@ -1125,10 +1125,6 @@ int lev_vehicle_parse(const char *text, const char *file, const char *dir,
      * speed point */
     if (!st && !c->given[K_SPEED_POINT] && !c->base_thesis)
         c->work.speed_point = LEV_SPEED_MID;
-    /* and its motor keeps to its stated peak power (the thesis presets
-     * interpolate their torque table as the thesis did) */
-    if (!st && !c->given[K_M_CAP] && !c->base_thesis)
-        c->work.motor_power_capped = 1;
     if (!st)
         st = finish(c);
     if (!st)

@@ -845,10 +845,10 @@ static void air_density_and_dc_aux(void)
 }
 
 /* The motor's stated peak power is an envelope: with motor.cap_peak_power
- * (every preset but the thesis's) no step's mechanical power exceeds it
- * (the rated power while derated), where the peak-torque table, linear
- * between its nodes, would give more; the thesis quadricycle keeps its
- * table as interpolated (12 007.47 W on US06). */
+ * (every preset) no step's mechanical power exceeds it (the rated power
+ * while derated), where the peak-torque table, linear between its nodes,
+ * gives more: without the cap the thesis quadricycle reaches 12 007.47 W
+ * on US06. */
 static void peak_power_envelope(void)
 {
     static lev_vehicle v;
@@ -858,9 +858,11 @@ static void peak_power_envelope(void)
     CHECK(lev_cycle_builtin("US06", 1.0, &c, &err) == LEV_OK);
     lev_step *st = calloc(c.n, sizeof *st);
     for (int k = 0; k < 3; k++) {
-        if (k == 2) {
+        if (k == 1) {
             lev_vehicle_default(&v);
-            v.motor_power_capped = 1;
+            v.motor_power_capped = 0;
+        } else if (k == 2) {
+            lev_vehicle_default(&v);
         } else {
             lev_vehicle_preset(k ? "quadricycle" : "twizy", &v, &err);
         }
@@ -877,7 +879,7 @@ static void peak_power_envelope(void)
             double over = st[i].p_motor_mech_W - lim;
             worst = over > worst ? over : worst;
         }
-        if (k == 1) /* the thesis's table as interpolated */
+        if (k == 1) /* the table as interpolated, without the cap */
             CHECK_(sum.p_motor_mech_peak_W > v.motor_peak_power_W + 1.0,
                    "thesis quadricycle: %.2f W", sum.p_motor_mech_peak_W);
         else

@@ -155,11 +155,12 @@ typedef struct {
 static void golden_summaries(void)
 {
     static const golden G[] = {
-        /* (the efficiency map within table 3.2's 0.9 since 2026-12-18:
-         * +0.010 % and +0.005 % Wh/km) */
+        /* (table 3.2's limits kept since 2026-12-18, the efficiency map
+         * within 0.9 and the motor within its 12 kW peak: +0.010 % and
+         * +0.004 % Wh/km) */
         {"ECE15", 1014.58333333, 90.2179704276, 0.00943157909118, 1.32042107276, 0.0},
-        {"WMTC_PART1_REDUCED", 3915.85143293, 94.7311484832, 0.0389041377892,
-         5.44657929049, 6.0},
+        {"WMTC_PART1_REDUCED", 3915.80992708, 94.7297051049, 0.0389025281141,
+         5.44635393598, 6.0},
     };
     for (size_t k = 0; k < sizeof G / sizeof *G; k++) {
         lev_cycle c = {0};

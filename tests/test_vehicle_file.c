@@ -543,7 +543,6 @@ static void test_syntax(void)
     lev_vehicle def;
     lev_vehicle_default(&def);
     def.speed_point = LEV_SPEED_MID;
-    def.motor_power_capped = 1; /* and keeps to its peak power */
     st = parse("", v, NULL, &err);
     CHECK_INT(st, LEV_OK);
     CHECK(memcmp(v, &def, sizeof def) == 0);

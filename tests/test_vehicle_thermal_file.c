@@ -166,7 +166,6 @@ static void test_every_key(void)
     want->thermal = 1;
     want->ambient_C = -7.5;
     want->speed_point = LEV_SPEED_MID; /* a file names no thesis base */
-    want->motor_power_capped = 1;
     fill1(&want->ocv_shift_T, 3, T, SH);
     fill1(&want->r_factor_T, 3, T, RF);
     fill1(&want->capacity_factor_T, 3, T, CF);

@@ -183,13 +183,13 @@ typedef struct lev_vehicle {
     double motor_rated_power_W;     /* P_rated (continuous)                  */
     double motor_peak_torque_Nm;    /* T_peak at low speed                   */
     double motor_max_speed_radps;   /* above it the motor gives no torque    */
-    int motor_power_capped;         /* 1: the available torque is at most
-                                       P_peak / omega (P_rated when derated)
-                                       between the peak-torque table's nodes,
-                                       where linear interpolation of a
-                                       constant-power curve overshoots it;
-                                       0 (the thesis presets): the table
-                                       as interpolated                      */
+    int motor_power_capped;         /* 1 (every preset): the available
+                                       torque is at most P_peak / omega
+                                       (P_rated when derated) between the
+                                       peak-torque table's nodes, where
+                                       linear interpolation of a constant-
+                                       power curve overshoots it; 0: the
+                                       table as interpolated                */
     lev_table1 motor_peak_torque;   /* T_peak(omega_m [rad/s]) [N m]         */
     lev_table2 motor_eff;           /* eta_m(T_m [N m] signed, omega_m)      */
     int derate;                     /* lev_derate_kind                       */
