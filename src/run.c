@@ -429,7 +429,8 @@ int lev_runner_push(lev_runner *r, double speed_mps, double grade_rad,
             r->wait_n++;
         }
     }
-    band_drain(r, r->i, 0);
+    if (r->wait_n)
+        band_drain(r, r->i, 0);
 
     if (rc == LEV_E_DEPLETED) {
         r->acc.depleted = 1;
