@@ -138,6 +138,7 @@ typedef struct part {
     int *kcap;       /* with speed limits: the highest speed index at each
                         point 1 .. nsteps - 1 (the ends are the original's
                         own speeds), else NULL                           */
+    int limits_bind; /* some point's limit is below the part's top speed */
 } part;
 
 typedef struct eco_ctx {
@@ -260,6 +261,8 @@ static int part_build(const eco_ctx *x, part *p, lev_error *err)
             }
             int k = isfinite(lim) ? (int)floor(lim / p->dv + 1e-9) : p->K;
             p->kcap[s] = k < p->K ? k : p->K;
+            /* a limit below the part's top speed inside it acts */
+            p->limits_bind |= s > 0 && s < p->nsteps && p->kcap[s] < p->K;
         }
     }
     p->per_point = x->c->grade_rad != NULL;
@@ -582,7 +585,7 @@ int lev_eco(const lev_model *m, const lev_cycle *c, const lev_eco_options *o,
                      * fastest profile that keeps to them (the limits
                      * cost that time, the budget the rest); else the
                      * original's own profile */
-                    if (o->speed_limit_mps && isfinite(p->t_dp) &&
+                    if (p->limits_bind && isfinite(p->t_dp) &&
                         o->time_budget * p->t_dp > limit) {
                         r->limited++;
                         limit = o->time_budget * p->t_dp;

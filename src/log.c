@@ -744,7 +744,10 @@ static int fill_empty(lev_log *log, reader *r)
                  * beyond the two values */
                 double f = (t[k] - t[i - 1]) / (t[j] - t[i - 1]);
                 f = isfinite(f) ? (f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f) : 0.0;
-                x[k] = x[i - 1] + f * (x[j] - x[i - 1]);
+                /* a posted limit is a step along the road: held, not
+                 * interpolated (between 0, none known, and 50 km/h there
+                 * is no 25 km/h limit) */
+                x[k] = q == LEV_LOG_LIMIT ? x[i - 1] : x[i - 1] + f * (x[j] - x[i - 1]);
             }
             if (!log->empty_bridged[q])
                 log->empty_line[q] = log->line[i];

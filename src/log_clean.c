@@ -601,7 +601,12 @@ int lev_log_resample(const lev_log *in, size_t seg, double dt_s,
             if (!in->q[q])
                 continue;
             double x0 = in->q[q][j], x1 = in->q[q][j + 1];
-            out->q[q][k] = w == 0.0 ? x0 : w == 1.0 ? x1 : x0 + w * (x1 - x0);
+            /* a posted limit is a step along the road: the sample's at or
+             * before the time, never a value between two limits */
+            if (q == LEV_LOG_LIMIT)
+                out->q[q][k] = w == 1.0 ? x1 : x0;
+            else
+                out->q[q][k] = w == 0.0 ? x0 : w == 1.0 ? x1 : x0 + w * (x1 - x0);
         }
         out->q[LEV_LOG_TIME][k] = tk;
         out->line[k] = in->line[w == 1.0 ? j + 1 : j];

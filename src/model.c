@@ -158,6 +158,10 @@ static inline int axis_locate(const lev_axis *a, const double *x, double v,
     if (b > LEV_AXIS_BUCKETS - 1)
         b = LEV_AXIS_BUCKETS - 1;
     i = a->bucket[b];
+    /* the product can round v just below a node that starts a bucket into
+     * that bucket (a fraction of -1e-16 then): step back, then on */
+    while (i > 0 && x[i] > v)
+        i--;
     while (i < n - 2 && x[i + 1] <= v)
         i++;
     *frac = (v - x[i]) * a->inv_w[i];
@@ -207,6 +211,10 @@ static inline int axis_interval(const lev_axis *a, const double *x, double v)
     if (b > LEV_AXIS_BUCKETS - 1)
         b = LEV_AXIS_BUCKETS - 1;
     i = a->bucket[b];
+    /* the product can round v just below a node that starts a bucket into
+     * that bucket: step back, then on */
+    while (i > 0 && x[i] > v)
+        i--;
     while (i < n - 2 && x[i + 1] <= v)
         i++;
     return i;

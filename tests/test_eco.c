@@ -158,7 +158,49 @@ int main(void)
         CHECK_(vmid_free > 45.0 / 3.6, "without limits %.1f km/h in the middle",
                vmid_free * 3.6);
         CHECK(isnan(r->over_limit_s[0]) && isnan(r->over_limit_s[1]) && r->limited == 0);
+        /* limits that limit nothing (none known, or above every speed)
+         * leave the profile as it is without them */
+        double e_free = r->eco_sum.e_battery_J, t_free = r->time_eco_s;
+        int kept_free = r->kept;
         lev_eco_free(r);
+        static double none[N], high[N];
+        for (size_t i = 0; i < N; i++) {
+            none[i] = 0.0;
+            high[i] = 200.0 / 3.6;
+        }
+        for (int z = 0; z < 2; z++) {
+            o.speed_limit_mps = z ? high : none;
+            CHECK(lev_eco(m, &lc, &o, r, &le) == LEV_OK);
+            CHECK_(r->eco_sum.e_battery_J == e_free && r->time_eco_s == t_free &&
+                       r->kept == kept_free && r->limited == 0,
+                   "limits that limit nothing: %g J %g s (free %g J %g s), limited %d",
+                   r->eco_sum.e_battery_J, r->time_eco_s, e_free, t_free, r->limited);
+            lev_eco_free(r);
+        }
+        o.speed_limit_mps = NULL;
+        /* and a part the grids cannot drive as fast as the original (the
+         * Twizy on HWFET) stays the original's own, limits or none */
+        lev_vehicle tv;
+        lev_vehicle_preset("twizy", &tv, &le);
+        lev_model *tm = malloc(sizeof *tm);
+        lev_cycle hw = {0};
+        CHECK(tm && lev_model_init(tm, &tv, &le) == LEV_OK &&
+              lev_cycle_builtin("HWFET", 1.0, &hw, &le) == LEV_OK);
+        double *hz = calloc(hw.n, sizeof *hz);
+        CHECK(lev_eco(tm, &hw, &o, r, &le) == LEV_OK);
+        int kept0 = r->kept;
+        double t0 = r->time_eco_s;
+        lev_eco_free(r);
+        o.speed_limit_mps = hz;
+        CHECK(lev_eco(tm, &hw, &o, r, &le) == LEV_OK);
+        CHECK_(kept0 >= 1 && r->kept == kept0 && r->limited == 0 && r->time_eco_s == t0,
+               "HWFET: kept %d -> %d, limited %d, %g s -> %g s", kept0, r->kept,
+               r->limited, t0, r->time_eco_s);
+        lev_eco_free(r);
+        o.speed_limit_mps = NULL;
+        free(hz);
+        free(tm);
+        lev_cycle_free(&hw);
         o.speed_limit_mps = lim;
         CHECK(lev_eco(m, &lc, &o, r, &le) == LEV_OK);
         double worst = -1e9;

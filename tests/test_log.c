@@ -596,8 +596,50 @@ static void test_empty_fields(void)
     CHECK_CONTAINS(err.message, "t.csv:3: time_s: empty field");
 }
 
+/* A posted speed limit (speed_limit_kmh, found by name) is a step along
+ * the road: resampled to the trip's step and bridged over empty fields it
+ * keeps the values the log gives, never one between two limits (0, none
+ * known, and 50 km/h must not make 25). */
+static void test_speed_limit_held(void)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/limit_log.csv", LEVSIM_TEST_TMP);
+    FILE *f = fopen(path, "w");
+    CHECK(f != NULL);
+    if (!f)
+        return;
+    fputs("time_s,speed_kmh,speed_limit_kmh\n", f);
+    for (int i = 0; i < 600; i++) {
+        double lim = (i / 37) % 2 ? 50.0 : 0.0; /* switches between the 1 s steps */
+        if (i % 97 == 5) /* an empty field, bridged */
+            fprintf(f, "%.1f,%.2f,\n", 0.6 * i, 30.0 + 20.0 * sin(0.02 * i));
+        else
+            fprintf(f, "%.1f,%.2f,%g\n", 0.6 * i, 30.0 + 20.0 * sin(0.02 * i), lim);
+    }
+    fclose(f);
+    lev_trip *t = malloc(sizeof *t);
+    lev_error err;
+    int st = lev_trip_load(path, NULL, NULL, t, &err);
+    CHECK_(st == LEV_OK, "%s", err.message);
+    if (!st) {
+        CHECK(t->speed_limit_mps != NULL);
+        int bad = 0, zero = 0, fifty = 0;
+        for (size_t i = 0; t->speed_limit_mps && i < t->cycle.n; i++) {
+            double l = t->speed_limit_mps[i] * 3.6;
+            zero += l == 0.0;
+            fifty += fabs(l - 50.0) < 1e-9;
+            bad += !(l == 0.0 || fabs(l - 50.0) < 1e-9);
+        }
+        CHECK_(bad == 0 && zero > 50 && fifty > 50, "%d resampled limits between "
+               "the log's (%d at 0, %d at 50)", bad, zero, fifty);
+        lev_trip_free(t);
+    }
+    free(t);
+}
+
 int main(void)
 {
+    test_speed_limit_held();
     test_empty_fields();
     test_read();
     test_read_errors();

@@ -471,6 +471,42 @@ static void test_prepared_tables(void)
                two_d ? "2-D" : "1-D", same, tried);
         free(m);
     }
+    /* an uneven axis whose nodes all start a bucket (range 80 over 128
+     * buckets): just below each node the bucket's product rounds into the
+     * node's bucket, and the lookup must step back */
+    {
+        static const double T8[8] = {-20, -10, 0, 10, 20, 45, 55, 60};
+        static const double F8[8] = {1.9, 1.6, 1.35, 1.15, 1.0, 0.8, 0.75, 0.7};
+        lev_vehicle_default(&v);
+        v.thermal = 1;
+        v.r_factor_T.n = 8;
+        for (int k = 0; k < 8; k++) {
+            v.r_factor_T.x[k] = T8[k];
+            v.r_factor_T.y[k] = F8[k];
+        }
+        lev_model *m = malloc(sizeof *m);
+        lev_error err;
+        CHECK(m && lev_model_init(m, &v, &err) == LEV_OK);
+        int same = 0, tried = 0;
+        for (int k = 1; k < 8; k++)
+            for (int d = 0; d < 3; d++) {
+                double temp = T8[k];
+                for (int s = 0; s <= d; s++)
+                    temp = nextafter(temp, -1e9);
+                lev_state st;
+                lev_state_init(m, &st, 0.8);
+                st.battery_temp_C = temp;
+                lev_step out;
+                lev_step_advance_env(m, &st, 0.0, 0.0, 20.0, NAN, 1.0, &out);
+                double ocv, r, cf;
+                int o;
+                lev_battery_at(&v, 0.8, temp, &ocv, &r, &cf, &o);
+                tried++;
+                same += out.r_ohm == r;
+            }
+        CHECK_(same == tried, "just below the nodes: %d of %d the same", same, tried);
+        free(m);
+    }
 }
 
 int main(void)
