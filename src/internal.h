@@ -39,6 +39,10 @@ int lev_read_file(const char *path, char **text, size_t *len, lev_error *err);
  * the logged aux, the ambient, else the speed or grade. */
 int lev_fail_sample(lev_error *err, const lev_cycle *c, size_t i, double grade,
                     double ambient_C);
+/* lev_table2_eval's interpolation on (xc, yc), clamped to the axes, in
+ * cells i and j (the model's prepared lookups share it, bit for bit). */
+double lev_table2_interp(const lev_table2 *t, double xc, double yc, int i, int j);
+
 /* The same from the sample's values (aux_W NAN: none logged). */
 int lev_fail_values(lev_error *err, const char *name, size_t i, double speed_mps,
                     double grade, double ambient_C, double aux_W);

@@ -133,6 +133,24 @@ int lev_model_init_abi(lev_model *m, const lev_vehicle *v, lev_error *err,
     return LEV_OK;
 }
 
+/* The interval of an uneven prepared axis that holds v (strictly inside):
+ * from its bucket's first interval on.  The product can round v just below
+ * a node that starts a bucket into that bucket (a fraction of -1e-16
+ * then): step back, then on. */
+static inline int bucket_interval(const lev_axis *a, const double *x, double v)
+{
+    int n = a->n;
+    int b = (int)((v - a->x0) * a->inv_bucket);
+    if (b > LEV_AXIS_BUCKETS - 1)
+        b = LEV_AXIS_BUCKETS - 1;
+    int i = a->bucket[b];
+    while (i > 0 && x[i] > v)
+        i--;
+    while (i < n - 2 && x[i + 1] <= v)
+        i++;
+    return i;
+}
+
 /* Interval index and fraction of v on a prepared axis; v is clamped to the
  * axis and *outside set when it had to be. */
 static inline int axis_locate(const lev_axis *a, const double *x, double v,
@@ -154,16 +172,7 @@ static inline int axis_locate(const lev_axis *a, const double *x, double v,
         *frac = f - i;
         return i;
     }
-    int b = (int)((v - a->x0) * a->inv_bucket);
-    if (b > LEV_AXIS_BUCKETS - 1)
-        b = LEV_AXIS_BUCKETS - 1;
-    i = a->bucket[b];
-    /* the product can round v just below a node that starts a bucket into
-     * that bucket (a fraction of -1e-16 then): step back, then on */
-    while (i > 0 && x[i] > v)
-        i--;
-    while (i < n - 2 && x[i + 1] <= v)
-        i++;
+    i = bucket_interval(a, x, v);
     *frac = (v - x[i]) * a->inv_w[i];
     return i;
 }
@@ -207,17 +216,7 @@ static inline int axis_interval(const lev_axis *a, const double *x, double v)
             i++;
         return i;
     }
-    int b = (int)((v - a->x0) * a->inv_bucket);
-    if (b > LEV_AXIS_BUCKETS - 1)
-        b = LEV_AXIS_BUCKETS - 1;
-    i = a->bucket[b];
-    /* the product can round v just below a node that starts a bucket into
-     * that bucket: step back, then on */
-    while (i > 0 && x[i] > v)
-        i--;
-    while (i < n - 2 && x[i + 1] <= v)
-        i++;
-    return i;
+    return bucket_interval(a, x, v);
 }
 
 /* lev_table1_eval, bit for bit, on a prepared axis (n >= 1). */
@@ -244,14 +243,7 @@ static inline double eval2_exact(const lev_axis *ax, const lev_axis *ay,
     int j = t->ny > 1 ? (yc <= t->y[0] ? 0 : yc >= t->y[t->ny - 1] ? t->ny - 2
                                                  : axis_interval(ay, t->y, yc))
                       : 0;
-    double fx = t->nx > 1 ? (xc - t->x[i]) / (t->x[i + 1] - t->x[i]) : 0.0;
-    double fy = t->ny > 1 ? (yc - t->y[j]) / (t->y[j + 1] - t->y[j]) : 0.0;
-    const double *r0 = t->z + i * t->ny;
-    const double *r1 = t->nx > 1 ? r0 + t->ny : r0;
-    int j1 = t->ny > 1 ? j + 1 : j;
-    double a = r0[j] + fy * (r0[j1] - r0[j]);
-    double b = r1[j] + fy * (r1[j1] - r1[j]);
-    return a + fx * (b - a);
+    return lev_table2_interp(t, xc, yc, i, j);
 }
 
 static int temp_beyond1(const lev_table1 *tab, double t);

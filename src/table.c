@@ -106,6 +106,12 @@ double lev_table2_eval(const lev_table2 *t, double x, double y, int *outside)
      * after the last and could divide 0 by 0. */
     int i = t->nx > 1 ? lev_axis_index(t->x, t->nx, xc) : 0;
     int j = t->ny > 1 ? lev_axis_index(t->y, t->ny, yc) : 0;
+    return lev_table2_interp(t, xc, yc, i, j);
+}
+
+/* (internal.h) */
+double lev_table2_interp(const lev_table2 *t, double xc, double yc, int i, int j)
+{
     double fx = t->nx > 1 ? (xc - t->x[i]) / (t->x[i + 1] - t->x[i]) : 0.0;
     double fy = t->ny > 1 ? (yc - t->y[j]) / (t->y[j + 1] - t->y[j]) : 0.0;
     const double *r0 = t->z + i * t->ny;
