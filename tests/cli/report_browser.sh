@@ -66,6 +66,9 @@ want = {"time_s": col("time_s"), "speed_target_kmh": col("speed_target_kmh"),
         "p_motor_elec_kW": col("p_motor_elec_W", 1e-3),
         "p_battery_kW": col("p_battery_W", 1e-3), "current_A": col("current_A"),
         "soc_pct": col("soc", 100.0)}
+if "battery_temp_C" in ext:  # the temperature model's panel
+    want["battery_temp_C"] = col("battery_temp_C")
+    want["ambient_C"] = col("ambient_C")
 try:
     reps = list(csv.DictReader(open("%s/range.csv" % d)))
     if reps:
@@ -100,6 +103,13 @@ open_page "$TMP/cycle" page
 check "cycle: the page's series have the extents of steps.csv and range.csv, no error" \
   compare "$TMP/cycle" page
 check "cycle: a screenshot of 1280 x 3000" png_ok "$TMP/cycle/page.png" 1280x3000
+
+# the temperature model: the pack's and the ambient's panel
+"$LEVSIM" report --out "$TMP/thermal" --thermal --ambient-C -5 --no-range --formats png \
+  > /dev/null 2>&1
+open_page "$TMP/thermal" page
+check "thermal: the pack temperature is plotted" grep -q '"battery_temp_C"' "$TMP/thermal/page.dom"
+check "thermal: the extents of steps.csv (temperatures included), no error" compare "$TMP/thermal" page
 
 # a logged trip (the shipped Twizy trip: measured SOC and its regression)
 "$LEVSIM" report --out "$TMP/log" --vehicle twizy --log "$SRC/data/logs/twizy_T3_05_25_2021_1.csv" \
