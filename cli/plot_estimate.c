@@ -16,6 +16,18 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The y range of k series, 0 included (energies and ranges start there). */
+static void range_with_zero(const double *const *y, const size_t *n, int k,
+                            double *y0, double *y1)
+{
+    plot_extent e;
+    plot_extent_init(&e);
+    for (int i = 0; i < k; i++)
+        plot_extent_add(&e, y[i], n[i]);
+    plot_extent_value(&e, 0.0);
+    plot_extent_range(&e, y0, y1, 0.0, 1.0);
+}
+
 int plot_check_estimate(const plot_input *in, char *why, size_t n)
 {
     if (!in->trip && in->trip_why) {
@@ -96,11 +108,10 @@ void plot_draw_estimate(plot_ctx *c, const plot_input *in)
     plot_nice_range(&x0, &x1);
     plot_extent e;
 
-    plot_extent_init(&e);
-    for (int k = 0; k < 5; k++)
-        plot_extent_add(&e, y[k], n);
-    plot_extent_value(&e, 0.0);
-    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    {
+        const size_t ns[] = {n, n, n, n, n};
+        range_with_zero((const double *const *)y, ns, 5, &y0, &y1);
+    }
     plot_panel(c, 0, x0, x1, y0, y1, "time [s]", "rest of the trip [kWh]", 1);
     plot_line(c, PLOT_S_REF, "e_rest_measured_kWh", "measured (the truth)", t, y[0], n);
     plot_line(c, PLOT_S_A, "e_route_p50_kWh", "estimate, median", t, y[2], n);
@@ -135,11 +146,10 @@ void plot_draw_estimate(plot_ctx *c, const plot_input *in)
     plot_note_box(c, 0.012, 0.12, 0.0, note);
     plot_panel_finish(c);
 
-    plot_extent_init(&e);
-    for (int k = 7; k < 11; k++)
-        plot_extent_add(&e, y[k], n);
-    plot_extent_value(&e, 0.0);
-    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    {
+        const size_t ns[] = {n, n, n, n};
+        range_with_zero((const double *const *)y + 7, ns, 4, &y0, &y1);
+    }
     plot_panel(c, 2, x0, x1, y0, y1, "time [s]", "range [km]", 1);
     plot_line(c, PLOT_S_A, "range_p50_km", "to the SOC floor, driving as so far", t, y[8], n);
     plot_line(c, PLOT_S_D, "range_p10_km", "10 %, 90 %", t, y[7], n);
@@ -215,21 +225,14 @@ void plot_draw_eco(plot_ctx *c, const plot_input *in)
     plot_layout(c, 2, 0.0, title);
     double x0 = 0.0, x1 = fmax(t0[n0 - 1], t1[n1 - 1]), y0, y1;
     plot_nice_range(&x0, &x1);
-    plot_extent e;
-    plot_extent_init(&e);
-    plot_extent_add(&e, v0, n0);
-    plot_extent_add(&e, v1, n1);
-    plot_extent_value(&e, 0.0);
-    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    const size_t ns[] = {n0, n1};
+    const double *vs[] = {v0, v1}, *es[] = {e0, e1};
+    range_with_zero(vs, ns, 2, &y0, &y1);
     plot_panel(c, 0, x0, x1, y0, y1, "time [s]", "speed [km/h]", 1);
     plot_line(c, PLOT_S_REF, "speed_orig_kmh", "what the vehicle drives on the cycle", t0, v0, n0);
     plot_line(c, PLOT_S_A, "speed_eco_kmh", "eco profile", t1, v1, n1);
     plot_panel_finish(c);
-    plot_extent_init(&e);
-    plot_extent_add(&e, e0, n0);
-    plot_extent_add(&e, e1, n1);
-    plot_extent_value(&e, 0.0);
-    plot_extent_range(&e, &y0, &y1, 0.0, 1.0);
+    range_with_zero(es, ns, 2, &y0, &y1);
     plot_panel(c, 1, x0, x1, y0, y1, "time [s]", "battery energy [kWh]", 1);
     plot_line(c, PLOT_S_REF, "e_orig_kWh", "original", t0, e0, n0);
     plot_line(c, PLOT_S_A, "e_eco_kWh", "eco", t1, e1, n1);
